@@ -1,0 +1,26 @@
+# stride_target_warnings(<target>): strict warnings for the project's own code only.
+# Third-party headers come in as SYSTEM includes, so they never trip these.
+function(stride_target_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+  if(STRIDE_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# stride_add_gtest(<name> LABEL <label> SOURCES ... LIBS ...): one gtest binary, discovered by ctest.
+function(stride_add_gtest name)
+  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(NOT ARG_LABEL)
+    set(ARG_LABEL unit)
+  endif()
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE STRIDE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                             STRIDE_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  stride_target_warnings(${name})
+  gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT}
+                       DISCOVERY_TIMEOUT 60)
+endfunction()

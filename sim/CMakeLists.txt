@@ -1,0 +1,1 @@
+# sim: the MuJoCo 2.2 simulator process (stride_sim). Depends on core/robot and lcm_types only.

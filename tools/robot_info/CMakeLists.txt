@@ -1,0 +1,3 @@
+add_executable(stride_robot_info main.cpp)
+target_link_libraries(stride_robot_info PRIVATE stride_robot nlohmann_json::nlohmann_json)
+stride_target_warnings(stride_robot_info)

@@ -1,0 +1,6 @@
+# Elevation mapping (paper Sec. III-E): fusion of depth points, hole filling (CHOLMOD), smoothing,
+# slope cost and edge features (OpenCV). Pure: the perception thread in runtime/ drives it.
+add_library(stride_elevation src/elevation_map.cpp src/terrain_processor.cpp)
+target_include_directories(stride_elevation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(stride_elevation PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD OpenCV::imgproc)
+stride_target_warnings(stride_elevation)

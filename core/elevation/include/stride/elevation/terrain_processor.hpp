@@ -1,0 +1,73 @@
+#pragma once
+// From an elevation map to what the planner and LMTR use (paper Sec. III-E): a raw map with
+// holes filled (foothold heights), a smoothed map whose slope gives the foothold cost, and
+// terrain edges turned into discrete features o_i (position, height change, yaw).
+
+#include "stride/elevation/elevation_map.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace stride::elevation {
+
+// A step edge: a point on the edge line (world), the height change crossing it along the
+// direction `yaw` (world, rad, the edge normal), and the edge's length.
+struct TerrainFeature {
+  double x = 0.0, y = 0.0;
+  double dz = 0.0;
+  double yaw = 0.0;
+  double length = 0.0;
+};
+
+struct ProcessParams {
+  double smooth_sigma_m = 0.04;      // Gaussian smoothing of the filled map
+  double slope_cost_weight = 1.0;    // cost = weight * |grad h_smooth| (dimensionless slope)
+  double unknown_ground_weight = 1e-3;  // pull of unknown cells towards the ground height
+  double fill_band_m = 0.3;          // unknown cells farther than this from a measured one: ground height
+  double edge_min_step_m = 0.04;     // a height change at least this large across 2 cells is an edge
+  double edge_min_length_m = 0.25;   // shorter edge segments are discarded
+  double edge_probe_m = 0.08;        // dz is measured this far either side of the edge
+  int max_features = 8;
+};
+
+// An immutable, self-contained terrain snapshot: it crosses from the perception thread to the
+// MPC thread behind a shared_ptr<const TerrainSnapshot>.
+struct TerrainSnapshot {
+  int rows = 0, cols = 0;
+  double resolution = 0.0;
+  double origin_x = 0.0, origin_y = 0.0;  // centre of cell (0, 0), world
+  double map_time = 0.0;                  // s, newest fused measurement
+  double robot_x = 0.0, robot_y = 0.0, robot_yaw = 0.0;  // pose the map was centred on
+  std::vector<float> raw;       // fused heights, NaN = unknown
+  std::vector<uint8_t> known;   // 1 where raw is measured
+  std::vector<float> filled;    // holes filled (every cell finite)
+  std::vector<float> smooth;    // smoothed filled map
+  std::vector<float> slope;     // |grad smooth|
+  std::vector<float> cost;      // foothold cost
+  std::vector<uint8_t> edges;   // edge mask (255 = edge)
+  std::vector<TerrainFeature> features;  // nearest first (to robot_x, robot_y)
+  size_t index(int r, int c) const { return static_cast<size_t>(r) * static_cast<size_t>(cols) + static_cast<size_t>(c); }
+  double knownFraction() const;
+};
+
+class TerrainProcessor {
+ public:
+  explicit TerrainProcessor(const ProcessParams& params = {});
+  ~TerrainProcessor();
+  TerrainProcessor(const TerrainProcessor&) = delete;
+  TerrainProcessor& operator=(const TerrainProcessor&) = delete;
+
+  // ground_height: height that far unknown regions relax to (e.g. the stance feet's mean height).
+  std::shared_ptr<const TerrainSnapshot> process(const ElevationMap& map, double robot_x, double robot_y,
+                                                 double robot_yaw, double ground_height);
+
+  const ProcessParams& params() const { return params_; }
+
+  struct Impl;  // work buffers and the sparse solver, reused across cycles
+
+ private:
+  ProcessParams params_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace stride::elevation

@@ -1,0 +1,220 @@
+#include "stride/elevation/terrain_processor.hpp"
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/SparseCore>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace stride::elevation {
+
+double TerrainSnapshot::knownFraction() const {
+  if (known.empty()) return 0.0;
+  size_t k = 0;
+  for (uint8_t v : known) k += v ? 1 : 0;
+  return static_cast<double>(k) / static_cast<double>(known.size());
+}
+
+struct TerrainProcessor::Impl {
+  std::vector<int> unknown_index;  // cell -> unknown unknown number, -1 if known
+  std::vector<Eigen::Triplet<double>> triplets;
+  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> solver;
+};
+
+TerrainProcessor::TerrainProcessor(const ProcessParams& params) : params_(params), impl_(std::make_unique<Impl>()) {}
+TerrainProcessor::~TerrainProcessor() = default;
+
+namespace {
+
+// Harmonic fill of unknown cells: minimise sum over neighbour pairs (h_i - h_j)^2 plus a weak
+// pull w (h_i - ground)^2 on unknown cells, known cells fixed. Holes get a smooth membrane
+// spanning their rim; regions never seen relax to the ground height. One sparse SPD solve.
+// Only unknown cells within band_cells of a measured cell are solved for; farther cells are set
+// to the ground height and act as a fixed rim, which keeps the solve small (a 4 m map is mostly
+// unseen at start-up) and the result continuous.
+void fillUnknown(const TerrainSnapshot& s, double ground, double w, double band_cells, TerrainProcessor::Impl* impl,
+                 std::vector<float>* out) {
+  const int R = s.rows, C = s.cols;
+  auto& uidx = impl->unknown_index;
+  uidx.assign(static_cast<size_t>(R) * static_cast<size_t>(C), -1);
+  *out = s.raw;
+  // Distance (cells) of every cell to the nearest measured one.
+  cv::Mat unknown_mask(R, C, CV_8U);
+  for (int r = 0; r < R; ++r)
+    for (int c = 0; c < C; ++c) unknown_mask.at<uint8_t>(r, c) = s.known[s.index(r, c)] ? 0 : 255;
+  cv::Mat dist;
+  cv::distanceTransform(unknown_mask, dist, cv::DIST_L2, 3);
+  int n = 0;
+  for (int r = 0; r < R; ++r)
+    for (int c = 0; c < C; ++c) {
+      const size_t i = s.index(r, c);
+      if (s.known[i]) continue;
+      if (dist.at<float>(r, c) <= band_cells) {
+        uidx[i] = n++;
+      } else {
+        (*out)[i] = static_cast<float>(ground);
+      }
+    }
+  if (n == 0) return;
+  auto& trip = impl->triplets;
+  trip.clear();
+  trip.reserve(static_cast<size_t>(n) * 5);
+  Eigen::VectorXd b = Eigen::VectorXd::Constant(n, w * ground);
+  const int dr[4] = {-1, 1, 0, 0}, dc[4] = {0, 0, -1, 1};
+  for (int r = 0; r < R; ++r) {
+    for (int c = 0; c < C; ++c) {
+      const int u = uidx[s.index(r, c)];
+      if (u < 0) continue;
+      double diag = w;
+      for (int k = 0; k < 4; ++k) {
+        const int rr = r + dr[k], cc = c + dc[k];
+        if (rr < 0 || cc < 0 || rr >= R || cc >= C) continue;
+        diag += 1.0;
+        const size_t j = s.index(rr, cc);
+        if (uidx[j] >= 0) {
+          if (uidx[j] > u) trip.emplace_back(uidx[j], u, -1.0);  // lower triangle only
+        } else {
+          b[u] += (*out)[j];  // a measured cell, or a far cell fixed at the ground height
+        }
+      }
+      trip.emplace_back(u, u, diag);
+    }
+  }
+  Eigen::SparseMatrix<double> A(n, n);
+  A.setFromTriplets(trip.begin(), trip.end());
+  impl->solver.compute(A.selfadjointView<Eigen::Lower>());
+  Eigen::VectorXd x;
+  if (impl->solver.info() == Eigen::Success) x = impl->solver.solve(b);
+  for (size_t i = 0; i < uidx.size(); ++i) {
+    if (uidx[i] < 0) continue;
+    const double v = (impl->solver.info() == Eigen::Success) ? x[uidx[i]] : ground;
+    (*out)[i] = static_cast<float>(std::isfinite(v) ? v : ground);
+  }
+}
+
+double sampleBilinear(const TerrainSnapshot& s, const std::vector<float>& m, double x, double y) {
+  const double fc = (x - s.origin_x) / s.resolution, fr = (y - s.origin_y) / s.resolution;
+  const double c0 = std::clamp(std::floor(fc), 0.0, static_cast<double>(s.cols - 2));
+  const double r0 = std::clamp(std::floor(fr), 0.0, static_cast<double>(s.rows - 2));
+  const double ax = std::clamp(fc - c0, 0.0, 1.0), ay = std::clamp(fr - r0, 0.0, 1.0);
+  const int c = static_cast<int>(c0), r = static_cast<int>(r0);
+  const double h00 = m[s.index(r, c)], h01 = m[s.index(r, c + 1)], h10 = m[s.index(r + 1, c)], h11 = m[s.index(r + 1, c + 1)];
+  return (1 - ay) * ((1 - ax) * h00 + ax * h01) + ay * ((1 - ax) * h10 + ax * h11);
+}
+
+bool knownNear(const TerrainSnapshot& s, double x, double y) {
+  const long c = std::lround((x - s.origin_x) / s.resolution), r = std::lround((y - s.origin_y) / s.resolution);
+  if (c < 0 || r < 0 || c >= s.cols || r >= s.rows) return false;
+  return s.known[s.index(static_cast<int>(r), static_cast<int>(c))] != 0;
+}
+
+}  // namespace
+
+std::shared_ptr<const TerrainSnapshot> TerrainProcessor::process(const ElevationMap& map, double robot_x, double robot_y,
+                                                                 double robot_yaw, double ground_height) {
+  auto snap = std::make_shared<TerrainSnapshot>();
+  TerrainSnapshot& s = *snap;
+  s.rows = map.rows();
+  s.cols = map.cols();
+  s.resolution = map.resolution();
+  s.origin_x = map.originX();
+  s.origin_y = map.originY();
+  s.map_time = map.time();
+  s.robot_x = robot_x;
+  s.robot_y = robot_y;
+  s.robot_yaw = robot_yaw;
+  const size_t n = static_cast<size_t>(s.rows) * static_cast<size_t>(s.cols);
+  s.raw = map.heights();
+  s.known.assign(n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    const float v = map.variances()[i];
+    if (std::isfinite(s.raw[i]) && std::isfinite(v)) {
+      s.known[i] = 1;
+    } else {
+      s.raw[i] = std::numeric_limits<float>::quiet_NaN();
+    }
+  }
+  fillUnknown(s, ground_height, params_.unknown_ground_weight, params_.fill_band_m / s.resolution, impl_.get(), &s.filled);
+
+  const cv::Mat filled(s.rows, s.cols, CV_32F, s.filled.data());
+  s.smooth.resize(n);
+  cv::Mat smooth(s.rows, s.cols, CV_32F, s.smooth.data());
+  const double sigma_cells = params_.smooth_sigma_m / s.resolution;
+  const int k = 2 * static_cast<int>(std::ceil(3.0 * sigma_cells)) + 1;
+  cv::GaussianBlur(filled, smooth, cv::Size(k, k), sigma_cells, sigma_cells, cv::BORDER_REPLICATE);
+
+  cv::Mat gx, gy;
+  cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / (8.0 * s.resolution), 0, cv::BORDER_REPLICATE);
+  cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / (8.0 * s.resolution), 0, cv::BORDER_REPLICATE);
+  s.slope.resize(n);
+  s.cost.resize(n);
+  cv::Mat slope(s.rows, s.cols, CV_32F, s.slope.data());
+  cv::magnitude(gx, gy, slope);
+  for (size_t i = 0; i < n; ++i) s.cost[i] = static_cast<float>(params_.slope_cost_weight * s.slope[i]);
+
+  // Edges: a height change of at least edge_min_step across two cells of the filled raw map,
+  // between measured cells.
+  s.edges.assign(n, 0);
+  for (int r = 1; r + 1 < s.rows; ++r) {
+    for (int c = 1; c + 1 < s.cols; ++c) {
+      const float dx = s.filled[s.index(r, c + 1)] - s.filled[s.index(r, c - 1)];
+      const float dy = s.filled[s.index(r + 1, c)] - s.filled[s.index(r - 1, c)];
+      const bool measured = s.known[s.index(r, c + 1)] && s.known[s.index(r, c - 1)] && s.known[s.index(r + 1, c)] &&
+                            s.known[s.index(r - 1, c)];
+      if (measured && std::hypot(dx, dy) >= params_.edge_min_step_m) s.edges[s.index(r, c)] = 255;
+    }
+  }
+  const cv::Mat edges(s.rows, s.cols, CV_8U, s.edges.data());
+  std::vector<cv::Vec4i> lines;
+  const double min_len = params_.edge_min_length_m / s.resolution;
+  cv::HoughLinesP(edges, lines, 1.0, CV_PI / 180.0, static_cast<int>(0.5 * min_len), min_len, 3.0);
+
+  // Merge the parallel duplicates a two-cell-wide edge band produces; keep the longest.
+  std::sort(lines.begin(), lines.end(), [](const cv::Vec4i& a, const cv::Vec4i& b) {
+    return std::hypot(a[2] - a[0], a[3] - a[1]) > std::hypot(b[2] - b[0], b[3] - b[1]);
+  });
+  struct Seg {
+    double mx, my, ux, uy, len;
+  };
+  std::vector<Seg> kept;
+  for (const auto& l : lines) {
+    const double x0 = s.origin_x + l[0] * s.resolution, y0 = s.origin_y + l[1] * s.resolution;
+    const double x1 = s.origin_x + l[2] * s.resolution, y1 = s.origin_y + l[3] * s.resolution;
+    const double len = std::hypot(x1 - x0, y1 - y0);
+    if (len < 1e-9) continue;
+    Seg sg{0.5 * (x0 + x1), 0.5 * (y0 + y1), (x1 - x0) / len, (y1 - y0) / len, len};
+    bool duplicate = false;
+    for (const Seg& o : kept) {
+      const double cosang = std::abs(sg.ux * o.ux + sg.uy * o.uy);
+      const double perp = std::abs((sg.mx - o.mx) * (-o.uy) + (sg.my - o.my) * o.ux);
+      const double along = std::abs((sg.mx - o.mx) * o.ux + (sg.my - o.my) * o.uy);
+      if (cosang > std::cos(10.0 * CV_PI / 180.0) && perp < 4.0 * s.resolution && along < 0.5 * (o.len + sg.len)) {
+        duplicate = true;
+        break;
+      }
+    }
+    if (!duplicate) kept.push_back(sg);
+  }
+  for (const Seg& sg : kept) {
+    double nx = -sg.uy, ny = sg.ux;  // edge normal, oriented away from the robot
+    if ((sg.mx - robot_x) * nx + (sg.my - robot_y) * ny < 0.0) {
+      nx = -nx;
+      ny = -ny;
+    }
+    const double d = params_.edge_probe_m;
+    const double ax = sg.mx - d * nx, ay = sg.my - d * ny, bx = sg.mx + d * nx, by = sg.my + d * ny;
+    if (!knownNear(s, ax, ay) || !knownNear(s, bx, by)) continue;
+    const double dz = sampleBilinear(s, s.filled, bx, by) - sampleBilinear(s, s.filled, ax, ay);
+    if (std::abs(dz) < params_.edge_min_step_m) continue;
+    s.features.push_back({sg.mx, sg.my, dz, std::atan2(ny, nx), sg.len});
+  }
+  std::sort(s.features.begin(), s.features.end(), [&](const TerrainFeature& a, const TerrainFeature& b) {
+    return std::hypot(a.x - robot_x, a.y - robot_y) < std::hypot(b.x - robot_x, b.y - robot_y);
+  });
+  if (static_cast<int>(s.features.size()) > params_.max_features) s.features.resize(static_cast<size_t>(params_.max_features));
+  return snap;
+}
+
+}  // namespace stride::elevation

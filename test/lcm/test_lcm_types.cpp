@@ -10,6 +10,7 @@
 #include <stride_lcm/plan_t.hpp>
 #include <stride_lcm/robot_state_t.hpp>
 #include <stride_lcm/solver_stats_t.hpp>
+#include <stride_lcm/timing_samples_t.hpp>
 #include <stride_lcm/timing_stats_t.hpp>
 
 #include <gtest/gtest.h>
@@ -115,6 +116,13 @@ std::map<std::string, std::vector<uint8_t>> encodedSamples(std::map<std::string,
     keep("timing_stats_t", m);
   }
   {
+    stride_lcm::timing_samples_t m;
+    f.fill(m.utime); f.fill(m.seq); f.fill(m.thread_name); f.fill(m.period_ms); f.fill(m.first_tick);
+    f.fill(m.dropped_total); m.n = 6; f.fill(m.release_ms, 6); f.fill(m.lateness_ms, 6); f.fill(m.exec_ms, 6);
+    f.fill(m.missed, 6); f.fill(m.skipped, 6); f.fill(m.plan_age_ms, 6);
+    keep("timing_samples_t", m);
+  }
+  {
     stride_lcm::height_map_t m;
     f.fill(m.utime); f.fill(m.seq); f.fill(m.map_time); f.fill(m.origin_x); f.fill(m.origin_y); f.fill(m.resolution);
     m.rows = 4; m.cols = 6; f.fill(m.height, 4, 6);
@@ -149,7 +157,7 @@ std::string run(const std::string& cmd, int* status) {
 TEST(LcmContract, EveryTypeDecodesInJavaFromTheLcmSpyJar) {
   std::map<std::string, int64_t> hashes;
   const auto samples = encodedSamples(&hashes);
-  ASSERT_EQ(samples.size(), 8u) << "a type was added to lcm_types/: add it to this test";
+  ASSERT_EQ(samples.size(), 9u) << "a type was added to lcm_types/: add it to this test";
   const fs::path dir = fs::path(STRIDE_BINARY_DIR) / "test_lcm_java";
   fs::create_directories(dir);
   std::string cmd = std::string(STRIDE_JAVA) + " -cp " + STRIDE_JAVA_CP + " LcmDecodeCheck " + dir.string();

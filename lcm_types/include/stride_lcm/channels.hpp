@@ -16,7 +16,8 @@ inline constexpr const char* kDepthRear = "STRIDE_DEPTH_REAR";
 // Telemetry from the runtime.
 inline constexpr const char* kPlan = "STRIDE_PLAN";
 inline constexpr const char* kSolverStats = "STRIDE_SOLVER_STATS";
-inline constexpr const char* kTiming = "STRIDE_TIMING";
+inline constexpr const char* kTiming = "STRIDE_TIMING";            // timing_stats_t, window summaries
+inline constexpr const char* kTimingSamples = "STRIDE_TIMING_SAMPLES";  // timing_samples_t, every tick
 inline constexpr const char* kHeightMap = "STRIDE_HEIGHT_MAP";
 
 // Control tick of the HAL contract.

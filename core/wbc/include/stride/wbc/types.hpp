@@ -1,0 +1,102 @@
+#pragma once
+// Data the whole-body controller reads and writes each tick. Fixed-size only: a tick never
+// allocates. Generalized coordinates follow MuJoCo's free joint convention, in stride order:
+//   q  = [base position (world, 3), base quaternion w x y z (4), joints (12, stride order)]
+//   v  = [base linear velocity (world, 3), base angular velocity (base frame, 3), joints (12)]
+// which is also how robot_state_t carries them.
+
+#include <stride/robot/robot_description.hpp>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstdint>
+
+namespace stride::wbc {
+
+inline constexpr int kNumLegs = robot::kNumLegs;
+inline constexpr int kNumJoints = robot::kNumJoints;
+inline constexpr int kNumDofs = 6 + kNumJoints;           // 18
+inline constexpr int kNumForces = 3 * kNumLegs;           // 12
+inline constexpr int kNumQpVariables = kNumDofs + kNumForces;  // 30
+
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+using JointVector = robot::JointVector;
+using DofVector = Eigen::Matrix<double, kNumDofs, 1>;
+using FootArray = std::array<Vec3, kNumLegs>;
+using ContactFlags = std::array<bool, kNumLegs>;
+
+// The measured state the controller acts on (from the HAL's sensor frame).
+struct WbcState {
+  double time = 0.0;                                  // s, runtime clock
+  Vec3 base_pos = Vec3::Zero();                       // world
+  Eigen::Quaterniond base_quat = Eigen::Quaterniond::Identity();  // base -> world
+  Vec3 base_lin_vel = Vec3::Zero();                   // world
+  Vec3 base_ang_vel = Vec3::Zero();                   // base frame
+  JointVector q = JointVector::Zero();
+  JointVector qd = JointVector::Zero();
+  ContactFlags foot_contact{};                        // measured contact
+};
+
+// What the controller tracks at one instant: the MPC's plan sampled at the tick's time, or a
+// stand / scripted reference. Everything in the world frame.
+struct WbcReference {
+  Vec3 base_pos = Vec3::Zero();
+  Vec3 base_lin_vel = Vec3::Zero();
+  Vec3 base_lin_acc = Vec3::Zero();
+  Eigen::Quaterniond base_quat = Eigen::Quaterniond::Identity();
+  Vec3 base_ang_vel = Vec3::Zero();   // world frame
+  Vec3 base_ang_acc = Vec3::Zero();   // world frame
+  FootArray foot_pos{};               // foot sphere centres
+  FootArray foot_vel{};
+  FootArray foot_acc{};
+  ContactFlags contact{};             // planned stance
+  FootArray foot_force{};             // planned contact force on the robot, N
+  FootArray contact_normal{};         // terrain normal under each foot (unit); zero = +z
+  // Planned touchdown vertical speed (m/s, >= 0) a late foot keeps moving down with (Sec. III-F).
+  std::array<double, kNumLegs> touchdown_speed{};
+};
+
+// Controller tuning. Acceleration-level PD gains (1/s^2, 1/s) and task weights.
+struct WbcGains {
+  double base_pos_kp = 150.0, base_pos_kd = 25.0;
+  double base_rot_kp = 150.0, base_rot_kd = 25.0;
+  double swing_kp = 600.0, swing_kd = 50.0;
+  double w_base_lin = 100.0, w_base_rot = 100.0;
+  double w_swing = 100.0;
+  double w_force = 1e-3;        // per N^2
+  double w_qdd_reg = 1e-4;      // regularization of all accelerations
+  double friction_coeff = 0.6;  // pyramid (inner approximation of the sim's cone)
+  double min_normal_force = 2.0;     // N, in stance
+  double max_normal_force = 1000.0;  // N
+  double torque_limit = 80.0;        // N m (also taken from the URDF, the smaller wins)
+  double regain_min_speed = 0.15;    // m/s, contact regain descent when the plan gives none
+  double regain_max_depth = 0.20;    // m below the planned touchdown before a late foot stops
+  // Low-level joint PD sent with the feed-forward torque (about the predicted motion).
+  double joint_kp = 0.0, joint_kd = 1.0;
+  // QP sizing: false keeps one fixed-size problem (18 + 12 variables, non-stance forces pinned
+  // to zero by equalities) and only updates it; true re-runs the setup when the stance set changes.
+  bool reinit_on_contact_change = false;
+  int qp_max_iter = 200;
+  double qp_eps_abs = 1e-6;
+};
+
+// One tick's result: the command for the robot side and what the QP found.
+struct WbcOutput {
+  JointVector tau = JointVector::Zero();     // N m, feed-forward
+  JointVector q_des = JointVector::Zero();   // predicted joint positions after one tick
+  JointVector qd_des = JointVector::Zero();
+  JointVector kp = JointVector::Zero();
+  JointVector kd = JointVector::Zero();
+  DofVector qdd = DofVector::Zero();
+  FootArray force{};                         // contact forces chosen, world
+  ContactFlags stance{};                     // feet the QP treated as stance
+  bool solved = false;                       // QP converged this tick
+  bool fallback = false;                     // previous torques reused
+  int iterations = 0;
+  double primal_residual = 0.0;
+};
+
+}  // namespace stride::wbc

@@ -1,0 +1,5 @@
+stride_add_gtest(test_wbc_model LABEL unit SOURCES test_controller_model.cpp LIBS stride_wbc mujoco::mujoco)
+stride_add_gtest(test_wbc_qp LABEL unit SOURCES test_whole_body_controller.cpp LIBS stride_wbc)
+stride_add_gtest(test_wbc_contact LABEL unit SOURCES test_contact_logic.cpp test_stand_reference.cpp LIBS stride_wbc)
+# Its own binary: it replaces the global operator new to count allocations during ticks.
+stride_add_gtest(test_wbc_no_alloc LABEL unit SOURCES test_no_allocation.cpp LIBS stride_wbc)

@@ -178,7 +178,13 @@ TEST(Scenario, SteppingCourseIsTheSameForTheSameSeed) {
   const Scenario a = withSeed("7"), b = withSeed("7"), c = withSeed("8");
   ASSERT_EQ(a.boxes.size(), b.boxes.size());
   ASSERT_GT(a.boxes.size(), 10u);
-  EXPECT_EQ(std::memcmp(a.boxes.data(), b.boxes.data(), a.boxes.size() * sizeof(Box)), 0);
+  // Field by field: Box has padding after `item`, which memcmp would compare as garbage.
+  for (size_t i = 0; i < a.boxes.size(); ++i) {
+    EXPECT_EQ(a.boxes[i].center, b.boxes[i].center) << "box " << i;
+    EXPECT_EQ(a.boxes[i].size, b.boxes[i].size) << "box " << i;
+    EXPECT_EQ(a.boxes[i].yaw_deg, b.boxes[i].yaw_deg) << "box " << i;
+    EXPECT_EQ(a.boxes[i].item, b.boxes[i].item) << "box " << i;
+  }
   bool differs = c.boxes.size() != a.boxes.size();
   for (size_t i = 0; !differs && i < a.boxes.size(); ++i) differs = a.boxes[i].center != c.boxes[i].center;
   EXPECT_TRUE(differs);

@@ -8,7 +8,7 @@ add_library(stride_wbc
   src/contact_logic.cpp
   src/stand_reference.cpp)
 target_include_directories(stride_wbc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(stride_wbc PUBLIC Eigen3::Eigen stride_robot PRIVATE mujoco::mujoco)
+target_link_libraries(stride_wbc PUBLIC Eigen3::Eigen stride_robot stride_robot_mujoco PRIVATE mujoco::mujoco)
 # ProxSuite is heavy to compile (~20 s): only task_qp.cpp includes it.
 set_source_files_properties(src/task_qp.cpp PROPERTIES COMPILE_OPTIONS "-Wno-shadow")
 target_link_libraries(stride_wbc PRIVATE ProxSuite::dense)

@@ -59,7 +59,7 @@ TEST(WbcNoAllocation, TicksAllocateNothing) {
     WholeBodyController wbc(description(), ControllerModel::fromUrdfFile(stride::robot::RobotDescription::defaultUrdfPath()), g,
                             0.0025);
     StandMotion mo;
-    mo.sway = BaseSway{0.05, 0.17, 0.5, 0.0};
+    mo.sway = BaseSway{0.05, 0.17, 0.5, 0.0, 0.05, 0.01, 0.0};
     StandReference sr(description(), mo);
     WbcState s = nominalState();
     const_cast<ControllerModel&>(wbc.model()).update(s);

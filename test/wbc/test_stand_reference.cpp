@@ -51,7 +51,7 @@ TEST(StandReference, StandsUpFromACrouchToTheNominalHeight) {
 TEST(StandReference, SwayHasTheScriptedAmplitudesAndConsistentRates) {
   StandMotion mo;
   mo.stand_up_duration_s = 1.0;
-  mo.sway = BaseSway{0.05, 10.0 * M_PI / 180.0, 0.5, 0.5};
+  mo.sway = BaseSway{0.05, 10.0 * M_PI / 180.0, 0.5, 1.5};
   StandReference sr(desc(), mo);
   WbcState s;
   s.base_pos = Vec3(0, 0, desc().srbd().nominal_base_height);
@@ -75,4 +75,26 @@ TEST(StandReference, SwayHasTheScriptedAmplitudesAndConsistentRates) {
   EXPECT_LT(((b.base_pos - a.base_pos) / (2 * h) - ref.base_lin_vel).norm(), 1e-6);
   EXPECT_NEAR((yawOf(b.base_quat) - yawOf(a.base_quat)) / (2 * h), ref.base_ang_vel.z(), 1e-6);
   EXPECT_NEAR((b.base_ang_vel.z() - a.base_ang_vel.z()) / (2 * h), ref.base_ang_acc.z(), 1e-5);
+}
+
+TEST(StandReference, PitchAndYawRatesMatchTheOrientation) {
+  StandMotion mo;
+  mo.sway = BaseSway{0.0, 0.2, 0.7, 1.0, 0.15, 0.02, 0.0};
+  StandReference sr(desc(), mo);
+  WbcState s;
+  s.base_pos = Vec3(0, 0, 0.5);
+  FootArray feet{Vec3(0.3, 0.2, 0), Vec3(0.3, -0.2, 0), Vec3(-0.3, 0.2, 0), Vec3(-0.3, -0.2, 0)};
+  sr.start(0.0, s, feet);
+  const double h = 1e-6;
+  for (double t : {1.3, 1.9, 2.6}) {
+    WbcReference a, b, r;
+    sr.sample(t - h, &a);
+    sr.sample(t + h, &b);
+    sr.sample(t, &r);
+    // omega from the quaternion derivative: R(t+h) R(t-h)^T ~ exp(2 h omega^)
+    const Eigen::AngleAxisd d(b.base_quat * a.base_quat.conjugate());
+    EXPECT_LT((d.angle() * d.axis() / (2 * h) - r.base_ang_vel).norm(), 1e-6) << t;
+    EXPECT_LT(((b.base_ang_vel - a.base_ang_vel) / (2 * h) - r.base_ang_acc).norm(), 1e-5) << t;
+    EXPECT_LT(((b.base_pos - a.base_pos) / (2 * h) - r.base_lin_vel).norm(), 1e-6) << t;
+  }
 }

@@ -2,85 +2,46 @@
 
 #include <mujoco/mujoco.h>
 
-#include <unistd.h>
-
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <fstream>
-#include <sstream>
 
 namespace stride::wbc {
 namespace {
 
 [[noreturn]] void fail(const std::string& what) { throw ControllerModelError("controller model: " + what); }
 
-// MuJoCo 2.2 imports a URDF with its root welded to the world. The floating base is added by
-// saving the compiled model as MJCF, inserting a free joint into the root body and recompiling
-// from a VFS (no temporary files). Saved numbers keep 6 significant digits, which is far below
-// what the controller's feedback cares about.
-mjModel* loadFloatingBase(const std::string& urdf_path) {
+}  // namespace
+
+std::unique_ptr<ControllerModel> ControllerModel::fromUrdfFile(const std::string& urdf_path) {
   {
     std::ifstream f(urdf_path);
     if (!f) fail("cannot open URDF '" + urdf_path + "'");
   }
-  char err[1024] = {0};
-  mjModel* welded = mj_loadXML(urdf_path.c_str(), nullptr, err, sizeof(err));
-  if (!welded) fail("MuJoCo cannot load '" + urdf_path + "': " + err);
-  if (welded->nbody < 2) {
-    mj_deleteModel(welded);
-    fail("'" + urdf_path + "' has no root body");
+  try {
+    return build(robot::RobotDescription::fromUrdfFile(urdf_path));
+  } catch (const robot::RobotDescriptionError& e) {
+    fail(e.what());
   }
-  // mj_saveLastXML writes to a file only; a VFS cannot receive it, so use a private temp file.
-  char tmpl[] = "/tmp/stride_wbc_model_XXXXXX";
-  int fd = mkstemp(tmpl);
-  if (fd < 0) {
-    mj_deleteModel(welded);
-    fail("cannot create a temporary file for the MJCF export");
-  }
-  close(fd);
-  const std::string root_name = mj_id2name(welded, mjOBJ_BODY, 1) ? mj_id2name(welded, mjOBJ_BODY, 1) : "";
-  int ok = mj_saveLastXML(tmpl, welded, err, sizeof(err));
-  mj_deleteModel(welded);
-  std::stringstream ss;
-  {
-    std::ifstream in(tmpl);
-    ss << in.rdbuf();
-  }
-  std::remove(tmpl);
-  if (!ok) fail(std::string("MJCF export failed: ") + err);
-  std::string xml = ss.str();
-  // The export drops inertiafromgeom="false": without it the massless foot bodies would get a
-  // mass from their spheres on recompilation.
-  const size_t compiler_at = xml.find("<compiler");
-  if (compiler_at == std::string::npos) fail("no <compiler> element in the MJCF export");
-  xml.insert(compiler_at + 9, " inertiafromgeom=\"false\"");
-  const std::string tag = "<body name=\"" + root_name + "\"";
-  size_t at = xml.find(tag);
-  if (at == std::string::npos) fail("root body '" + root_name + "' not found in the MJCF export");
-  size_t close_at = xml.find('>', at);
-  xml.insert(close_at + 1, "<freejoint name=\"" + root_name + "_free\"/>");
-
-  mjVFS vfs;
-  mj_defaultVFS(&vfs);
-  const char* name = "controller_model.xml";
-  mj_makeEmptyFileVFS(&vfs, name, static_cast<int>(xml.size()));
-  int idx = mj_findFileVFS(&vfs, name);
-  std::memcpy(vfs.filedata[idx], xml.data(), xml.size());
-  mjModel* m = mj_loadXML(name, &vfs, err, sizeof(err));
-  mj_deleteVFS(&vfs);
-  if (!m) fail(std::string("recompiling with a free joint failed: ") + err);
-  return m;
 }
 
-}  // namespace
-
-std::unique_ptr<ControllerModel> ControllerModel::fromUrdfFile(const std::string& urdf_path) {
+std::unique_ptr<ControllerModel> ControllerModel::build(const robot::RobotDescription& description,
+                                                        robot::MujocoBuildOptions options) {
+  options.floating_base = true;
+  options.ground_plane = false;
+  options.boxes.clear();
+  options.actuators = false;
+  options.imu_sensors = false;
   std::unique_ptr<ControllerModel> cm(new ControllerModel());
-  cm->model_ = loadFloatingBase(urdf_path);
+  try {
+    cm->mujoco_ = std::make_unique<robot::MujocoModel>(robot::MujocoModel::build(description, options));
+  } catch (const std::exception& e) {
+    fail(e.what());
+  }
+  cm->model_ = cm->mujoco_->model();
   mjModel* m = cm->model_;
+  const std::string urdf_path = description.urdfPath();
   m->opt.disableflags |= mjDSBL_CONTACT | mjDSBL_CONSTRAINT;
-  cm->data_ = mj_makeData(m);
+  cm->data_ptr_ = cm->mujoco_->makeData();
+  cm->data_ = cm->data_ptr_.get();
   if (m->nv != kNumDofs || m->nq != kNumDofs + 1) {
     fail("expected 18 dofs (free base + 12 joints), the model has nv = " + std::to_string(m->nv));
   }
@@ -111,10 +72,7 @@ std::unique_ptr<ControllerModel> ControllerModel::fromUrdfFile(const std::string
   return cm;
 }
 
-ControllerModel::~ControllerModel() {
-  if (data_) mj_deleteData(data_);
-  if (model_) mj_deleteModel(model_);
-}
+ControllerModel::~ControllerModel() = default;
 
 void ControllerModel::update(const WbcState& s) {
   mjModel* m = model_;
@@ -160,7 +118,7 @@ void ControllerModel::update(const WbcState& s) {
     // Classical acceleration of the foot point from the body's com-based spatial acceleration
     // and velocity (about c = subtree_com of the root): a_p = a_c + alpha x r + omega x v_p,
     // v_p = v_c + omega x r, r = p - c. Done by hand because mj_objectAcceleration of MuJoCo
-    // 2.2 disagreed with finite differences on the massless foot bodies (see the test).
+    // 2.2 disagreed with finite differences on massless foot bodies (see the test).
     const double* cacc = d->cacc + 6 * body;
     const double* cvel = d->cvel + 6 * body;
     const double* c = d->subtree_com + 3 * m->body_rootid[body];

@@ -59,18 +59,22 @@ void StandReference::sample(double t, WbcReference* ref) const {
   ref->base_ang_acc = (aa.angle() * dds / (T * T)) * axis_world;
 
   const BaseSway& sw = motion_.sway;
-  const double ts = t - (t0_ + T + sw.start_s);
-  if (sw.active() && ts > 0.0) {
+  const double ts = t - sw.start_time_s;
+  if (sw.active() && ts > 0.0 && (sw.duration_s <= 0.0 || ts < sw.duration_s)) {
     const double w = 2.0 * M_PI * sw.frequency_hz;
     const double sn = std::sin(w * ts), cs = std::cos(w * ts);
     const Vec3 left(-std::sin(yaw0_), std::cos(yaw0_), 0.0);
-    ref->base_pos += sw.lateral_amplitude_m * sn * left;
-    ref->base_lin_vel += sw.lateral_amplitude_m * w * cs * left;
-    ref->base_lin_acc += -sw.lateral_amplitude_m * w * w * sn * left;
-    const double yaw = sw.yaw_amplitude_rad * sn;
-    ref->base_quat = Eigen::Quaterniond(Eigen::AngleAxisd(yaw0_ + yaw, Vec3::UnitZ()));
-    ref->base_ang_vel = Vec3(0.0, 0.0, sw.yaw_amplitude_rad * w * cs);
-    ref->base_ang_acc = Vec3(0.0, 0.0, -sw.yaw_amplitude_rad * w * w * sn);
+    ref->base_pos += sw.lateral_amplitude_m * sn * left + Vec3(0, 0, sw.height_amplitude_m * sn);
+    ref->base_lin_vel += w * cs * (sw.lateral_amplitude_m * left + Vec3(0, 0, sw.height_amplitude_m));
+    ref->base_lin_acc += -w * w * sn * (sw.lateral_amplitude_m * left + Vec3(0, 0, sw.height_amplitude_m));
+    // R = Rz(yaw0 + psi) Ry(theta): omega = psi' z + theta' Rz y, alpha its derivative.
+    const double psi = sw.yaw_amplitude_rad * sn, dpsi = sw.yaw_amplitude_rad * w * cs, ddpsi = -sw.yaw_amplitude_rad * w * w * sn;
+    const double th = sw.pitch_amplitude_rad * sn, dth = sw.pitch_amplitude_rad * w * cs, ddth = -sw.pitch_amplitude_rad * w * w * sn;
+    const Eigen::AngleAxisd yaw_rot(yaw0_ + psi, Vec3::UnitZ());
+    ref->base_quat = Eigen::Quaterniond(yaw_rot * Eigen::AngleAxisd(th, Vec3::UnitY()));
+    const Vec3 y_axis = yaw_rot * Vec3::UnitY();
+    ref->base_ang_vel = dpsi * Vec3::UnitZ() + dth * y_axis;
+    ref->base_ang_acc = ddpsi * Vec3::UnitZ() + ddth * y_axis + dth * dpsi * Vec3::UnitZ().cross(y_axis);
   }
 
   const double fz = mass_ * 9.81 / kNumLegs;

@@ -1,10 +1,11 @@
 #pragma once
-// The controller's own rigid-body model of the robot: an mjModel with a floating base built from
-// the project's URDF (a separate instance from the simulator's). Each tick it is set to the
+// The controller's own rigid-body model of the robot: an mjModel with a floating base built by
+// stride_robot_mujoco from the one robot description (a separate instance from the simulator's). Each tick it is set to the
 // measured state and gives the mass matrix, bias forces, foot positions, Jacobians and Jdot*qd,
 // all from MuJoCo's functions, in stride's coordinate order (see types.hpp).
 // MuJoCo's headers stay in the .cpp.
 
+#include <stride/robot/mujoco_model.hpp>
 #include <stride/wbc/types.hpp>
 
 #include <memory>
@@ -26,9 +27,12 @@ using FootJacobian = Eigen::Matrix<double, 3, kNumDofs>;
 
 class ControllerModel {
  public:
-  // Loads the URDF with MuJoCo, adds a free joint to the root link and disables contacts (the
-  // controller model computes rigid-body terms only). Throws ControllerModelError naming what
-  // is wrong (missing file, a joint or foot body that is not there).
+  // Builds the floating-base model (no ground, actuators or sensors; contacts and constraints
+  // disabled: the controller model computes rigid-body terms only). `options` should match the
+  // simulator's joint armature and damping. Throws ControllerModelError naming what is wrong.
+  static std::unique_ptr<ControllerModel> build(const robot::RobotDescription& description,
+                                                robot::MujocoBuildOptions options = {});
+  // The project's URDF (RobotDescription::defaultUrdfPath()) or another file.
   static std::unique_ptr<ControllerModel> fromUrdfFile(const std::string& urdf_path);
   ~ControllerModel();
   ControllerModel(const ControllerModel&) = delete;
@@ -54,6 +58,8 @@ class ControllerModel {
 
  private:
   ControllerModel() = default;
+  std::unique_ptr<robot::MujocoModel> mujoco_;
+  robot::MjDataPtr data_ptr_;
   mjModel_* model_ = nullptr;
   mjData_* data_ = nullptr;
   std::array<int, kNumJoints> joint_qpos_{};

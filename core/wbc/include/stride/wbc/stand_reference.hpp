@@ -8,12 +8,19 @@
 
 namespace stride::wbc {
 
+// Sinusoids of one frequency about the held posture (the scenario's base_motion: sway).
 struct BaseSway {
   double lateral_amplitude_m = 0.0;   // along the base's initial left axis
   double yaw_amplitude_rad = 0.0;
   double frequency_hz = 0.0;
-  double start_s = 0.0;               // after the stand-up, sim seconds from start()
-  bool active() const { return frequency_hz > 0.0 && (lateral_amplitude_m != 0.0 || yaw_amplitude_rad != 0.0); }
+  double start_time_s = 0.0;          // runtime clock; the onboard starts it after the stand-up
+  double pitch_amplitude_rad = 0.0;
+  double height_amplitude_m = 0.0;
+  double duration_s = 0.0;            // 0 = until the end
+  bool active() const {
+    return frequency_hz > 0.0 && (lateral_amplitude_m != 0.0 || yaw_amplitude_rad != 0.0 ||
+                                  pitch_amplitude_rad != 0.0 || height_amplitude_m != 0.0);
+  }
 };
 
 struct StandMotion {

@@ -1,0 +1,5 @@
+if(TARGET stride_sim_depth AND TARGET stride_perception)
+  stride_add_gtest(test_perception LABEL unit
+    SOURCES test_perception_pipeline.cpp
+    LIBS stride_perception stride_sim_depth)
+endif()

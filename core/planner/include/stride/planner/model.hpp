@@ -1,0 +1,66 @@
+#pragma once
+// The planner's view of the robot and its tuning: a plain struct, filled from the
+// RobotDescription by makePlannerModel() (robot_model.hpp) or directly by tests.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <string>
+
+namespace stride::planner {
+
+using Vec2 = Eigen::Vector2d;
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+inline constexpr int kNumFeet = 4;  // LF RF LH RH
+
+// Range of motion of one foot (eq. 2): sum_k |u_k / scaling_k|^exponent_k <= 1 with u the foot
+// position in the base frame minus nominal. Exponents must be >= 2 (C1 at u = 0).
+struct Superquadric {
+  Vec3 scaling{0.2, 0.12, 0.1};
+  Vec3 exponent{4.0, 4.0, 4.0};
+};
+
+struct PlannerModel {
+  // Single rigid body. The planner's base point r is the CoM; nominal feet are relative to it.
+  double mass = 0.0;                        // kg
+  Mat3 inertia_base = Mat3::Zero();         // kg m^2 about the CoM, base axes
+  Vec3 com_base = Vec3::Zero();             // CoM in the base frame (to convert r to the base origin)
+  std::array<Vec3, kNumFeet> nominal_foot;  // foot sphere centres relative to the CoM, base frame
+  double nominal_height = 0.0;              // CoM height above the terrain at the nominal stance
+  double foot_radius = 0.0;                 // m, stance foot centre = terrain + foot_radius
+  double gravity = 9.81;
+  std::array<Superquadric, kNumFeet> range_of_motion;
+  double friction = 0.6;                    // mu of the true cone
+  double max_normal_force = 0.0;            // N per foot (0: 2 m g)
+
+  // Throws std::invalid_argument naming the first bad field.
+  void validate() const;
+};
+
+struct PlannerParams {
+  double dt_base_poly = 0.1;     // s, base node spacing (paper: 0.1)
+  double dt_dynamics = 0.1;      // s, SRBD constraint step
+  double dt_range_of_motion = 0.1;
+  // Phase-duration bounds (s).
+  double min_stance = 0.10, max_stance = 2.0;
+  double min_swing = 0.20, max_swing = 0.60;
+  double lift_off_margin = 0.02;  // a stance foot at t0 lifts off at least this long after t0
+  double apex_clearance = 0.05;   // apex above terrain (foot surface), m
+  double swing_clearance = 0.01;  // elsewhere in swing (sampled at the middle of each swing polynomial)
+  double max_touchdown_speed = 0.5;  // m/s downward allowed at touchdown (Sec. III-F); 0: vz = 0
+  double max_pitch_roll = 1.0;    // rad, bound on roll and pitch (Euler singularity at pi/2)
+  int force_polys_per_stance = 3; // 3 free nodes per stance (2 mid-motion), zero at contact switches
+  // Costs.
+  double w_force = 0.05;          // |f/(m g)|^2 per force node
+  double w_force_rate = 0.0005;   // |df/dt/(m g)|^2 per force node
+  double w_base_angular_rate = 0.01;  // |d theta/dt|^2 per base node
+  double w_base_linear_rate = 0.01;   // |dr/dt - v_ref|^2 per base node (v_ref: straight line to the goal)
+  double w_foothold = 1.0;        // Terrain::footholdCost per stance foothold
+  bool inner_friction_pyramid = true;  // pyramid mu/sqrt(2): inside the true cone
+
+  void validate() const;
+};
+
+}  // namespace stride::planner

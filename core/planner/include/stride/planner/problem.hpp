@@ -1,0 +1,126 @@
+#pragma once
+// The NLP of eq. (1): variables, bounds, constraints, costs and their analytic Jacobians, with a
+// sparsity pattern fixed at construction. Independent of Ipopt (see solver.hpp).
+//
+// Variables (constant size for a given set of feet that start in swing):
+//   base, per node k (one node every dt_base_poly over the horizon):
+//     [r (3), dr/dt (3), theta (3), dtheta/dt (3)]      r = CoM, theta = (roll, pitch, yaw)
+//   per foot a contiguous block (see FootVar):
+//     [T_stance1, T_swing, P1 (3), apex (3), apex vxy (2), touchdown vz, P2 (3), force nodes]
+//   force nodes: (f, df/dt) / (m g) for every free node of stance 1 then stance 2.
+// The second stance lasts what is left of the foot's window, which ends with the base horizon.
+// A foot in stance at t = 0 has its window start when that stance started (t = -time_in_phase);
+// a foot in swing at t = 0 keeps that swing fixed and its window starts at touchdown.
+
+#include <stride/planner/model.hpp>
+#include <stride/planner/task.hpp>
+#include <stride/spline/phase_spline.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace stride::planner {
+
+namespace foot_var {
+inline constexpr int kStance1Duration = 0;
+inline constexpr int kSwingDuration = 1;
+inline constexpr int kStance1Pos = 2;
+inline constexpr int kApexPos = 5;
+inline constexpr int kApexVelXY = 8;
+inline constexpr int kTouchdownVz = 10;
+inline constexpr int kStance2Pos = 11;
+inline constexpr int kForces = 14;  // then 6 per free force node
+}  // namespace foot_var
+
+namespace base_var {
+inline constexpr int kStride = 12;
+inline constexpr int kPos = 0, kVel = 3, kEuler = 6, kEulerRate = 9;
+}  // namespace base_var
+
+struct FootLayout {
+  int offset = 0;                // first variable of the block
+  int size = 0;
+  double t_start = 0.0;          // window start: -time_in_phase (stance at 0) or touchdown (swing at 0)
+  bool starts_in_swing = false;
+  int stance1_force_nodes = 0, stance2_force_nodes = 0;  // free force nodes
+  // The fixed swing in flight at t = 0 (starts_in_swing only): Hermite from (p0, v0) at t = 0 to
+  // the first stance position at t_start.
+  Vec3 fixed_swing_p0 = Vec3::Zero(), fixed_swing_v0 = Vec3::Zero();
+  spline::PhaseSpline motion;    // over the block's local parameters
+  spline::PhaseSpline force;     // in units of m g
+};
+
+// Everything that describes the variable vector and how to read it: shared by the problem and by
+// the solutions made from it (immutable once built).
+struct ProblemLayout {
+  PlannerModel model;
+  PlannerParams params;
+  double horizon = 0.0;
+  int num_base_nodes = 0;
+  spline::NodeSpline base_linear;   // r, dr/dt
+  spline::NodeSpline base_angular;  // theta, dtheta/dt
+  std::array<FootLayout, kNumFeet> feet;
+  int num_variables = 0;
+  terrain::TerrainPtr terrain;
+
+  int baseVar(int node, int component) const { return node * base_var::kStride + component; }
+  int footVar(int foot, int local) const { return feet[static_cast<size_t>(foot)].offset + local; }
+  std::string variableName(int index) const;  // for diagnostics, e.g. "base[3].r_z", "LF.T_swing"
+};
+
+// The initial-state constraint's target; it may change while the solver runs.
+struct InitialStateTarget {
+  BaseState base;
+  std::array<Vec2, kNumFeet> foot_xy;  // stance 1 foothold (stance feet: where they stand; swing: touchdown)
+};
+InitialStateTarget initialStateTargetFromTask(const Task& task);
+
+struct RowGroup {
+  std::string name;
+  int begin = 0, count = 0;
+};
+
+class TrajectoryProblem {
+ public:
+  // Validates the inputs (throws std::invalid_argument naming the problem) and builds the layout
+  // and the fixed Jacobian pattern.
+  TrajectoryProblem(const PlannerModel& model, const PlannerParams& params, const Task& task);
+  ~TrajectoryProblem();
+  TrajectoryProblem(const TrajectoryProblem&) = delete;
+  TrajectoryProblem& operator=(const TrajectoryProblem&) = delete;
+
+  int numVariables() const;
+  int numConstraints() const { return num_rows_; }
+  int jacobianNonZeros() const { return static_cast<int>(jac_rows_.size()); }
+  const std::shared_ptr<const ProblemLayout>& layout() const { return layout_; }
+  const std::vector<RowGroup>& rowGroups() const { return groups_; }
+  const Task& task() const { return task_; }
+
+  void variableBounds(double* lower, double* upper) const;
+  void constraintBounds(double* lower, double* upper) const;
+  double cost(const double* x) const;
+  void costGradient(const double* x, double* grad) const;
+  void constraints(const double* x, double* g) const;
+  const std::vector<int>& jacobianRows() const { return jac_rows_; }
+  const std::vector<int>& jacobianCols() const { return jac_cols_; }
+  void jacobianValues(const double* x, double* values) const;
+
+  void setInitialStateTarget(const InitialStateTarget& target);
+  const InitialStateTarget& initialStateTarget() const { return target_; }
+
+  // Largest violation of the constraint bounds at x, and the group it is in.
+  double maxViolation(const double* x, std::string* group = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::shared_ptr<const ProblemLayout> layout_;
+  Task task_;
+  InitialStateTarget target_;
+  int num_rows_ = 0;
+  std::vector<RowGroup> groups_;
+  std::vector<int> jac_rows_, jac_cols_;
+};
+
+}  // namespace stride::planner

@@ -1,0 +1,78 @@
+#pragma once
+// Solving a TrajectoryProblem with Ipopt (3.11, MUMPS). A fresh IpoptApplication is made for
+// every solve, so no state (CPU-time counters, options, scaling) leaks from one solve to the next.
+
+#include <stride/planner/problem.hpp>
+#include <stride/planner/solution.hpp>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace stride::planner {
+
+struct SolverOptions {
+  int max_iterations = 100;
+  double tolerance = 1e-3;            // Ipopt tol (scaled overall NLP error)
+  double constraint_tolerance = 1e-4; // Ipopt constr_viol_tol and our "converged" test (unscaled)
+  double dual_tolerance = 1.0;        // Ipopt dual_inf_tol
+  double max_wall_time_s = 0.0;       // > 0: stop after this much wall time (off by default)
+  int limited_memory_max_history = 6;
+  int print_level = 0;
+  // Warm start: warm_start_init_point with small bound pushes; duals are used when given.
+  bool warm_start = false;
+  double warm_start_mu = 1e-4;
+  // Any further Ipopt options, applied last: ("name", "value"); numeric and integer values are
+  // recognised by parsing.
+  std::vector<std::pair<std::string, std::string>> ipopt_options;
+};
+
+// Asked once per Ipopt iteration (intermediate_callback) for the newest initial state. Return
+// true when *target was updated. Called on the solver's thread.
+class InitialStateProvider {
+ public:
+  virtual ~InitialStateProvider() = default;
+  virtual bool update(int iteration, InitialStateTarget* target) = 0;
+};
+
+struct IterationRecord {
+  int iteration = 0;
+  double cost = 0.0;
+  double inf_pr = 0.0;   // Ipopt's primal infeasibility (of its scaled problem)
+  double inf_du = 0.0;
+  double mu = 0.0;
+  double wall_ms = 0.0;  // since the solve started
+};
+
+struct SolverStats {
+  int iterations = 0;
+  bool converged = false;    // Ipopt succeeded (or acceptable) and max violation <= constraint_tolerance
+  int ipopt_status = 0;      // Ipopt::SolverReturn / ApplicationReturnStatus as an int
+  std::string status;        // readable
+  double solve_ms = 0.0;     // wall time of OptimizeTNLP
+  double total_ms = 0.0;     // including making and initializing the application
+  double final_cost = 0.0;
+  double final_inf_pr = 0.0; // our unscaled max constraint violation at the returned point
+  std::string worst_group;   // constraint group of that violation
+  std::vector<IterationRecord> per_iteration;
+};
+
+// Primal and dual values of a point, for warm starts.
+struct PrimalDual {
+  std::vector<double> x, z_lower, z_upper, lambda;
+};
+
+struct SolveResult {
+  Solution solution;
+  SolverStats stats;
+  PrimalDual point;
+};
+
+// Solves from the primal guess x0 (size numVariables()). With options.warm_start and duals
+// whose sizes match, Ipopt starts from those duals too. Never throws for a failed solve: the
+// status says what happened; throws std::invalid_argument for a guess of the wrong size or with
+// a non-finite value.
+SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, const SolverOptions& options,
+                  InitialStateProvider* provider = nullptr, const PrimalDual* duals = nullptr);
+
+}  // namespace stride::planner

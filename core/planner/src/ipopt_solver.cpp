@@ -1,0 +1,233 @@
+// The only translation unit that includes Ipopt.
+#include <stride/planner/solver.hpp>
+
+#include <IpIpoptApplication.hpp>
+#include <IpIpoptData.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <stdexcept>
+
+namespace stride::planner {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Ipopt::Index;
+using Ipopt::Number;
+
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+class Tnlp final : public Ipopt::TNLP {
+ public:
+  Tnlp(TrajectoryProblem& problem, const std::vector<double>& x0, const SolverOptions& options,
+       InitialStateProvider* provider, const PrimalDual* duals, SolverStats* stats, PrimalDual* out)
+      : problem_(problem), x0_(x0), options_(options), provider_(provider), duals_(duals), stats_(stats), out_(out) {}
+
+  Clock::time_point t_start;
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& style) override {
+    n = problem_.numVariables();
+    m = problem_.numConstraints();
+    nnz_jac_g = problem_.jacobianNonZeros();
+    nnz_h_lag = 0;
+    style = C_STYLE;
+    return true;
+  }
+  bool get_bounds_info(Index, Number* x_l, Number* x_u, Index, Number* g_l, Number* g_u) override {
+    problem_.variableBounds(x_l, x_u);
+    problem_.constraintBounds(g_l, g_u);
+    return true;
+  }
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number* z_L, Number* z_U, Index m,
+                          bool init_lambda, Number* lambda) override {
+    if (init_x) std::copy(x0_.begin(), x0_.end(), x);
+    const bool have = duals_ && static_cast<Index>(duals_->z_lower.size()) == n &&
+                      static_cast<Index>(duals_->z_upper.size()) == n &&
+                      static_cast<Index>(duals_->lambda.size()) == m;
+    if (init_z) {
+      if (!have) return false;
+      std::copy(duals_->z_lower.begin(), duals_->z_lower.end(), z_L);
+      std::copy(duals_->z_upper.begin(), duals_->z_upper.end(), z_U);
+    }
+    if (init_lambda) {
+      if (!have) return false;
+      std::copy(duals_->lambda.begin(), duals_->lambda.end(), lambda);
+    }
+    return true;
+  }
+  bool eval_f(Index, const Number* x, bool, Number& obj) override {
+    obj = problem_.cost(x);
+    return std::isfinite(obj);
+  }
+  bool eval_grad_f(Index, const Number* x, bool, Number* grad) override {
+    problem_.costGradient(x, grad);
+    return true;
+  }
+  bool eval_g(Index, const Number* x, bool, Index, Number* g) override {
+    problem_.constraints(x, g);
+    return true;
+  }
+  bool eval_jac_g(Index, const Number* x, bool, Index, Index nele, Index* iRow, Index* jCol, Number* values) override {
+    if (values == nullptr) {
+      const auto& r = problem_.jacobianRows();
+      const auto& c = problem_.jacobianCols();
+      for (Index k = 0; k < nele; ++k) {
+        iRow[k] = r[static_cast<size_t>(k)];
+        jCol[k] = c[static_cast<size_t>(k)];
+      }
+    } else {
+      problem_.jacobianValues(x, values);
+    }
+    return true;
+  }
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number inf_pr, Number inf_du,
+                             Number mu, Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
+    IterationRecord rec;
+    rec.iteration = iter;
+    rec.cost = obj_value;
+    rec.inf_pr = inf_pr;
+    rec.inf_du = inf_du;
+    rec.mu = mu;
+    rec.wall_ms = msSince(t_start);
+    stats_->per_iteration.push_back(rec);
+    if (provider_) {
+      InitialStateTarget target = problem_.initialStateTarget();
+      if (provider_->update(iter, &target)) problem_.setInitialStateTarget(target);
+    }
+    if (options_.max_wall_time_s > 0.0 && rec.wall_ms > 1000.0 * options_.max_wall_time_s) return false;
+    return true;
+  }
+  void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* x, const Number* z_L, const Number* z_U,
+                         Index m, const Number*, const Number* lambda, Number obj_value, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    out_->x.assign(x, x + n);
+    out_->z_lower.assign(z_L, z_L + n);
+    out_->z_upper.assign(z_U, z_U + n);
+    out_->lambda.assign(lambda, lambda + m);
+    stats_->final_cost = obj_value;
+    final_status_ = status;
+  }
+  Ipopt::SolverReturn final_status_ = Ipopt::UNASSIGNED;
+
+ private:
+  TrajectoryProblem& problem_;
+  const std::vector<double>& x0_;
+  const SolverOptions& options_;
+  InitialStateProvider* provider_;
+  const PrimalDual* duals_;
+  SolverStats* stats_;
+  PrimalDual* out_;
+};
+
+const char* statusName(Ipopt::ApplicationReturnStatus s) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded: return "solve_succeeded";
+    case Ipopt::Solved_To_Acceptable_Level: return "solved_to_acceptable_level";
+    case Ipopt::Infeasible_Problem_Detected: return "infeasible_problem_detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small: return "search_direction_too_small";
+    case Ipopt::Diverging_Iterates: return "diverging_iterates";
+    case Ipopt::User_Requested_Stop: return "user_requested_stop (wall time)";
+    case Ipopt::Feasible_Point_Found: return "feasible_point_found";
+    case Ipopt::Maximum_Iterations_Exceeded: return "maximum_iterations_exceeded";
+    case Ipopt::Restoration_Failed: return "restoration_failed";
+    case Ipopt::Error_In_Step_Computation: return "error_in_step_computation";
+    case Ipopt::Maximum_CpuTime_Exceeded: return "maximum_cputime_exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "not_enough_degrees_of_freedom";
+    case Ipopt::Invalid_Problem_Definition: return "invalid_problem_definition";
+    case Ipopt::Invalid_Option: return "invalid_option";
+    case Ipopt::Invalid_Number_Detected: return "invalid_number_detected";
+    default: return "ipopt_error";
+  }
+}
+
+void setOption(Ipopt::IpoptApplication& app, const std::string& name, const std::string& value) {
+  char* end = nullptr;
+  const long iv = std::strtol(value.c_str(), &end, 10);
+  if (end && *end == '\0' && !value.empty()) {
+    if (!app.Options()->SetIntegerValue(name, static_cast<Index>(iv)))
+      app.Options()->SetNumericValue(name, static_cast<double>(iv));
+    return;
+  }
+  const double dv = std::strtod(value.c_str(), &end);
+  if (end && *end == '\0' && !value.empty()) {
+    app.Options()->SetNumericValue(name, dv);
+    return;
+  }
+  app.Options()->SetStringValue(name, value);
+}
+
+}  // namespace
+
+SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, const SolverOptions& options,
+                  InitialStateProvider* provider, const PrimalDual* duals) {
+  if (static_cast<int>(x0.size()) != problem.numVariables())
+    throw std::invalid_argument("solve: guess has " + std::to_string(x0.size()) + " values, the problem " +
+                                std::to_string(problem.numVariables()));
+  for (size_t i = 0; i < x0.size(); ++i)
+    if (!std::isfinite(x0[i]))
+      throw std::invalid_argument("solve: guess value " + problem.layout()->variableName(static_cast<int>(i)) +
+                                  " is not finite");
+  SolveResult result;
+  const auto t0 = Clock::now();
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->RethrowNonIpoptException(false);
+  auto& opt = *app->Options();
+  opt.SetIntegerValue("print_level", options.print_level);
+  opt.SetStringValue("print_timing_statistics", "no");
+  opt.SetStringValue("sb", "yes");  // no banner
+  opt.SetStringValue("linear_solver", "mumps");
+  opt.SetStringValue("hessian_approximation", "limited-memory");
+  opt.SetIntegerValue("limited_memory_max_history", options.limited_memory_max_history);
+  opt.SetIntegerValue("max_iter", options.max_iterations);
+  opt.SetNumericValue("tol", options.tolerance);
+  opt.SetNumericValue("constr_viol_tol", options.constraint_tolerance);
+  opt.SetNumericValue("dual_inf_tol", options.dual_tolerance);
+  opt.SetNumericValue("acceptable_constr_viol_tol", options.constraint_tolerance);
+  opt.SetStringValue("jacobian_approximation", "exact");
+  if (options.warm_start) {
+    opt.SetStringValue("warm_start_init_point", "yes");
+    opt.SetNumericValue("warm_start_bound_push", 1e-6);
+    opt.SetNumericValue("warm_start_mult_bound_push", 1e-6);
+    opt.SetNumericValue("warm_start_bound_frac", 1e-6);
+    opt.SetNumericValue("warm_start_slack_bound_frac", 1e-6);
+    opt.SetNumericValue("warm_start_slack_bound_push", 1e-6);
+    opt.SetNumericValue("mu_init", options.warm_start_mu);
+  }
+  for (const auto& [k, v] : options.ipopt_options) setOption(*app, k, v);
+  Ipopt::ApplicationReturnStatus st = app->Initialize();
+  if (st != Ipopt::Solve_Succeeded) {
+    result.stats.ipopt_status = static_cast<int>(st);
+    result.stats.status = std::string("ipopt initialize failed: ") + statusName(st);
+    result.point.x = x0;
+    result.solution = Solution(problem.layout(), x0);
+    result.stats.final_inf_pr = problem.maxViolation(x0.data(), &result.stats.worst_group);
+    return result;
+  }
+  Ipopt::SmartPtr<Tnlp> nlp = new Tnlp(problem, x0, options, provider, duals, &result.stats, &result.point);
+  const auto t1 = Clock::now();
+  nlp->t_start = t1;
+  st = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(Ipopt::GetRawPtr(nlp)));
+  result.stats.solve_ms = msSince(t1);
+  result.stats.total_ms = msSince(t0);
+  result.stats.ipopt_status = static_cast<int>(st);
+  result.stats.status = statusName(st);
+  result.stats.iterations = Ipopt::IsValid(app->Statistics()) ? app->Statistics()->IterationCount()
+                                              : static_cast<int>(result.stats.per_iteration.size());
+  if (result.point.x.size() != x0.size()) result.point.x = x0;  // no finalize (early error)
+  result.stats.final_inf_pr = problem.maxViolation(result.point.x.data(), &result.stats.worst_group);
+  result.stats.final_cost = problem.cost(result.point.x.data());
+  const bool ok = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level ||
+                  st == Ipopt::Feasible_Point_Found;
+  result.stats.converged = ok && result.stats.final_inf_pr <= options.constraint_tolerance;
+  result.solution = Solution(problem.layout(), result.point.x);
+  return result;
+}
+
+}  // namespace stride::planner

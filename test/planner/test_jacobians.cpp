@@ -1,0 +1,162 @@
+// Every constraint and cost derivative against central finite differences, durations included,
+// at random points around the naive guess of each benchmark task; and Ipopt's own checker.
+#include "planner_test_util.hpp"
+
+#include <stride/planner/solver.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <random>
+#include <sstream>
+
+using namespace stride;
+using namespace stride::planner;
+
+namespace {
+
+struct JacCheck {
+  double max_rel = 0.0;
+  std::string where;
+  double outside_pattern = 0.0;  // largest FD derivative at an entry that is not in the pattern
+};
+
+// Perturbs the guess randomly but keeps durations inside their bounds.
+std::vector<double> randomPoint(const TrajectoryProblem& p, std::mt19937& rng) {
+  std::vector<double> x = init::naiveGuess(p), lo(x.size()), hi(x.size());
+  p.variableBounds(lo.data(), hi.data());
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double scale = std::abs(x[i]) > 1e-3 ? 0.05 * std::abs(x[i]) + 0.01 : 0.05;
+    x[i] += scale * n(rng);
+    if (lo[i] > -1e19) x[i] = std::max(x[i], lo[i] + 1e-3);
+    if (hi[i] < 1e19) x[i] = std::min(x[i], hi[i] - 1e-3);
+  }
+  return x;
+}
+
+JacCheck checkJacobian(const TrajectoryProblem& p, const std::vector<double>& x0) {
+  const int n = p.numVariables(), m = p.numConstraints();
+  const auto& rows = p.jacobianRows();
+  const auto& cols = p.jacobianCols();
+  std::vector<double> vals(rows.size());
+  p.jacobianValues(x0.data(), vals.data());
+  std::map<std::pair<int, int>, double> analytic;
+  for (size_t k = 0; k < rows.size(); ++k) analytic[{rows[k], cols[k]}] += vals[k];
+  JacCheck out;
+  std::vector<double> x = x0, gp(m), gm(m);
+  for (int j = 0; j < n; ++j) {
+    const double h = 1e-6 * std::max(1.0, std::abs(x0[j]));
+    x[j] = x0[j] + h;
+    p.constraints(x.data(), gp.data());
+    x[j] = x0[j] - h;
+    p.constraints(x.data(), gm.data());
+    x[j] = x0[j];
+    for (int i = 0; i < m; ++i) {
+      const double fd = (gp[i] - gm[i]) / (2 * h);
+      auto it = analytic.find({i, j});
+      if (it == analytic.end()) {
+        out.outside_pattern = std::max(out.outside_pattern, std::abs(fd));
+        continue;
+      }
+      const double rel = std::abs(it->second - fd) / std::max(1.0, std::abs(fd));
+      if (rel > out.max_rel) {
+        out.max_rel = rel;
+        std::ostringstream s;
+        std::string group;
+        for (const auto& g : p.rowGroups())
+          if (i >= g.begin && i < g.begin + g.count) group = g.name;
+        s << group << " row " << i << " d/d " << p.layout()->variableName(j) << ": analytic " << it->second
+          << " fd " << fd;
+        out.where = s.str();
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(PlannerJacobian, ConstraintsMatchFiniteDifferencesOnEveryCase) {
+  std::mt19937 rng(7);
+  for (const auto& name : test::caseNames()) {
+    const auto tf = test::loadCase(name);
+    TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+    for (int trial = 0; trial < 3; ++trial) {
+      const auto x = randomPoint(p, rng);
+      const JacCheck c = checkJacobian(p, x);
+      EXPECT_LE(c.max_rel, 1e-6) << name << ": " << c.where;
+      EXPECT_LE(c.outside_pattern, 1e-7) << name << ": a derivative outside the sparsity pattern";
+    }
+  }
+}
+
+TEST(PlannerJacobian, CostGradientMatchesFiniteDifferences) {
+  std::mt19937 rng(11);
+  for (const auto& name : test::caseNames()) {
+    const auto tf = test::loadCase(name);
+    TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+    const auto x0 = randomPoint(p, rng);
+    std::vector<double> grad(x0.size()), x = x0;
+    p.costGradient(x0.data(), grad.data());
+    double worst = 0.0;
+    for (size_t j = 0; j < x0.size(); ++j) {
+      const double h = 1e-6 * std::max(1.0, std::abs(x0[j]));
+      x[j] = x0[j] + h;
+      const double fp = p.cost(x.data());
+      x[j] = x0[j] - h;
+      const double fm = p.cost(x.data());
+      x[j] = x0[j];
+      const double fd = (fp - fm) / (2 * h);
+      worst = std::max(worst, std::abs(fd - grad[j]) / std::max(1.0, std::abs(fd)));
+    }
+    EXPECT_LE(worst, 1e-6) << name;
+  }
+}
+
+TEST(PlannerJacobian, PatternIsFixedAndWithoutDuplicates) {
+  const auto tf = test::loadCase("trot_midswing_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  std::map<std::pair<int, int>, int> seen;
+  for (size_t k = 0; k < p.jacobianRows().size(); ++k) ++seen[{p.jacobianRows()[k], p.jacobianCols()[k]}];
+  for (const auto& [rc, count] : seen) ASSERT_EQ(count, 1) << "duplicate entry " << rc.first << "," << rc.second;
+  // Every row has at least one entry.
+  std::vector<int> per_row(p.numConstraints(), 0);
+  for (int r : p.jacobianRows()) ++per_row[r];
+  for (int r = 0; r < p.numConstraints(); ++r) EXPECT_GT(per_row[r], 0) << "row " << r;
+}
+
+TEST(PlannerJacobian, IpoptDerivativeCheckerFindsNoError) {
+  const char* case_name = std::getenv("STRIDE_DERIV_CASE") ? std::getenv("STRIDE_DERIV_CASE") : "trot_1.2s_flat";
+  const auto tf = test::loadCase(case_name);
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  // At the naive guess (a realistic point): forward differences on far-off random points are
+  // swamped by the superquadric's |u|^4 growth.
+  // Durations moved off the 0.1 s constraint grid: at a sample exactly on a phase switch the
+  // derivative is one-sided and a forward difference sees the kink.
+  auto x = init::naiveGuess(p);
+  for (int i = 0; i < kNumFeet; ++i) {
+    x[p.layout()->footVar(i, foot_var::kStance1Duration)] += 0.013;
+    x[p.layout()->footVar(i, foot_var::kSwingDuration)] += 0.007;
+  }
+  const std::string log = std::string(STRIDE_BINARY_DIR) + "/ipopt_derivative_check.txt";
+  std::remove(log.c_str());
+  SolverOptions o;
+  o.max_iterations = 0;
+  o.ipopt_options = {{"derivative_test", "first-order"},
+                     {"derivative_test_tol", "1e-4"},
+                     {"point_perturbation_radius", "0.0"},  // check at our point, not a random one
+                     {"output_file", log},
+                     {"file_print_level", "5"}};
+  const SolveResult r = solve(p, x, o);
+  std::ifstream in(log);
+  ASSERT_TRUE(in.good()) << "no Ipopt output at " << log;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_NE(ss.str().find("No errors detected by derivative checker"), std::string::npos)
+      << ss.str().substr(0, 4000);
+}

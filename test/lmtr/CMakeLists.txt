@@ -1,0 +1,10 @@
+stride_add_gtest(test_lmtr_formats LABEL unit
+  SOURCES test_lmtr_formats.cpp
+  LIBS stride_lmtr)
+stride_add_gtest(test_lmtr_alloc LABEL unit
+  SOURCES test_lmtr_alloc.cpp
+  LIBS stride_lmtr)
+stride_add_gtest(test_lmtr_cvae_synthetic LABEL unit TIMEOUT 240
+  SOURCES test_lmtr_cvae_synthetic.cpp
+  LIBS stride_lmtr stride_lmtr_tools nlohmann_json::nlohmann_json)
+add_dependencies(test_lmtr_cvae_synthetic stride_lmtr_synth)

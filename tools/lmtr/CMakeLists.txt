@@ -1,0 +1,10 @@
+# LMTR tools: sharded dataset generation (a shared pool), the synthetic dataset for pipeline
+# tests, the expert generator (needs the planner), and the Python training script beside them.
+add_library(stride_lmtr_tools src/shard_pool.cpp)
+target_include_directories(stride_lmtr_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(stride_lmtr_tools PUBLIC stride_lmtr)
+stride_target_warnings(stride_lmtr_tools)
+
+add_executable(stride_lmtr_synth src/lmtr_synth_main.cpp)
+target_link_libraries(stride_lmtr_synth PRIVATE stride_lmtr_tools)
+stride_target_warnings(stride_lmtr_synth)

@@ -1,3 +1,14 @@
 stride_add_gtest(test_mujoco_model LABEL unit
   SOURCES test_mujoco_model.cpp
   LIBS stride_robot_mujoco mujoco::mujoco)
+
+# The smallest HAL peer: PD on the nominal stance (also handy for smoke runs of stride_sim).
+add_executable(stride_sim_pd_peer pd_peer.cpp)
+target_link_libraries(stride_sim_pd_peer PRIVATE stride_robot stride_lcm_types)
+stride_target_warnings(stride_sim_pd_peer)
+
+# stride_sim as a process against the peer over LCM (udpm, ttl=0, a port per test).
+stride_add_gtest(test_sim_lockstep LABEL sil TIMEOUT 240
+  SOURCES test_sim_lockstep.cpp
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_sim_lockstep stride_sim stride_sim_pd_peer)

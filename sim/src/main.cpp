@@ -1,0 +1,414 @@
+// stride_sim: the MuJoCo simulator process of stride. It builds the scene of a scenario file,
+// and speaks the HAL contract over LCM: robot_state_t seq n at sim time n * 2.5 ms on
+// STRIDE_STATE, joint_command_t answering it on STRIDE_COMMAND.
+//
+//   lockstep  (default) the sim is the clock master: state n goes out, physics advances only
+//             when the command with state_seq == n arrives (or the wall-clock wait times out:
+//             watchdog, joint damping for that tick). Before the first command, state 0 is
+//             re-sent every 100 ms so a peer that starts later still gets it.
+//   realtime  free-running at 400 Hz on the steady clock with absolute deadlines; the newest
+//             valid command is applied while it is fresh (--watchdog-ms), damping otherwise.
+//
+// The last stdout line is one JSON object with what was measured (see printSummary).
+
+#include "renderer.hpp"
+#include "simulator.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+#include <mujoco/mujoco.h>
+#include <nlohmann/json.hpp>
+#include <stride_lcm/channels.hpp>
+
+#include <sys/select.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <time.h>
+
+namespace {
+
+using stride::sim::CommandVerdict;
+using stride::sim::Simulator;
+using SteadyClock = std::chrono::steady_clock;
+
+constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
+
+volatile std::sig_atomic_t g_stop = 0;
+void onSignal(int) { g_stop = 1; }
+
+struct Args {
+  std::string scenario;
+  std::string mode = "lockstep";
+  std::string initial = "stand";
+  std::optional<double> duration;
+  std::optional<std::uint64_t> seed;
+  bool noise = true;
+  std::string lcm_url = kDefaultLcmUrl;
+  double max_wall_s = 0.0;
+  double lockstep_timeout_s = 10.0;
+  double startup_timeout_s = 30.0;
+  double watchdog_ms = 10.0;
+  double damping_kd = 3.0;
+  std::string trajectory_out;
+  std::string render_dir;
+  double render_every_s = 0.1;
+  int render_width = 640, render_height = 480;
+  bool stop_on_fall = false;
+};
+
+const char* kUsage =
+    "usage: stride_sim --scenario FILE [options]\n"
+    "  --mode lockstep|realtime    lockstep (default): step only on the command answering each state\n"
+    "  --initial stand|crouch      initial pose on the terrain at the scenario's start (default stand)\n"
+    "  --duration S                sim time to run (default: the scenario's duration_s)\n"
+    "  --seed N                    sensor-noise seed (default: the scenario's noise.seed)\n"
+    "  --no-noise                  ideal sensors even if the scenario has noise\n"
+    "  --lcm-url URL               default udpm://239.255.76.67:7667?ttl=0 (memq:// only within one process)\n"
+    "  --max-wall-s S              stop after S wall seconds (0 = no limit)\n"
+    "  --lockstep-timeout-s S      wall wait for a command in lockstep before damping that tick (default 10)\n"
+    "  --startup-timeout-s S       lockstep wait for the first command, state 0 re-sent every 0.1 s (default 30)\n"
+    "  --watchdog-ms MS            realtime: a command older than this -> damping (default 10)\n"
+    "  --damping-kd KD             joint damping gain of MODE_DAMPING and the watchdog (default 3 N m s/rad)\n"
+    "  --trajectory-out PATH       CSV of the executed base trajectory, one row per tick\n"
+    "  --render-dir DIR            write PNG frames there (headless EGL, surfaceless Mesa)\n"
+    "  --render-every S            sim seconds between frames (default 0.1)\n"
+    "  --render-size WxH           frame size (default 640x480, at most 1280x720)\n"
+    "  --stop-on-fall              end the run when the robot falls\n";
+
+[[noreturn]] void usageError(const std::string& msg) {
+  std::cerr << "stride_sim: " << msg << "\n" << kUsage;
+  std::exit(2);
+}
+
+double parseDouble(const std::string& opt, const std::string& v, double lo, double hi) {
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || !std::isfinite(d)) usageError(opt + ": '" + v + "' is not a number");
+  if (d < lo || d > hi) usageError(opt + ": " + v + " out of range");
+  return d;
+}
+
+Args parseArgs(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string opt = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usageError(opt + " needs a value");
+      return argv[++i];
+    };
+    if (opt == "--help" || opt == "-h") {
+      std::cout << kUsage;
+      std::exit(0);
+    } else if (opt == "--scenario") {
+      a.scenario = value();
+    } else if (opt == "--mode") {
+      a.mode = value();
+      if (a.mode != "lockstep" && a.mode != "realtime") usageError("--mode must be lockstep or realtime");
+    } else if (opt == "--initial") {
+      a.initial = value();
+      if (a.initial != "stand" && a.initial != "crouch") usageError("--initial must be stand or crouch");
+    } else if (opt == "--duration") {
+      a.duration = parseDouble(opt, value(), 0.0025, 1e6);
+    } else if (opt == "--seed") {
+      const std::string v = value();
+      char* end = nullptr;
+      const unsigned long long s = std::strtoull(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || v[0] == '-') usageError("--seed: '" + v + "' is not a non-negative integer");
+      a.seed = s;
+    } else if (opt == "--no-noise") {
+      a.noise = false;
+    } else if (opt == "--lcm-url") {
+      a.lcm_url = value();
+    } else if (opt == "--max-wall-s") {
+      a.max_wall_s = parseDouble(opt, value(), 0.0, 1e7);
+    } else if (opt == "--lockstep-timeout-s") {
+      a.lockstep_timeout_s = parseDouble(opt, value(), 1e-4, 1e6);
+    } else if (opt == "--startup-timeout-s") {
+      a.startup_timeout_s = parseDouble(opt, value(), 1e-4, 1e6);
+    } else if (opt == "--watchdog-ms") {
+      a.watchdog_ms = parseDouble(opt, value(), 2.5, 1e6);
+    } else if (opt == "--damping-kd") {
+      a.damping_kd = parseDouble(opt, value(), 0.0, 1000.0);
+    } else if (opt == "--trajectory-out") {
+      a.trajectory_out = value();
+    } else if (opt == "--render-dir") {
+      a.render_dir = value();
+    } else if (opt == "--render-every") {
+      a.render_every_s = parseDouble(opt, value(), 0.0025, 1e6);
+    } else if (opt == "--render-size") {
+      const std::string v = value();
+      int w = 0, h = 0;
+      char tail = 0;
+      if (std::sscanf(v.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 16 || h < 16 || w > 1280 || h > 720)
+        usageError("--render-size: '" + v + "' is not WxH within 16x16..1280x720");
+      a.render_width = w;
+      a.render_height = h;
+    } else if (opt == "--stop-on-fall") {
+      a.stop_on_fall = true;
+    } else {
+      usageError("unknown option '" + opt + "'");
+    }
+  }
+  if (a.scenario.empty()) usageError("--scenario FILE is required");
+  return a;
+}
+
+// Receives commands and hands them to the simulator with the window of state seqs it may answer.
+struct CommandInbox {
+  Simulator* sim = nullptr;
+  std::int64_t min_state_seq = 0, max_state_seq = 0;
+  bool accepted_now = false;  // set when a command was accepted since the last reset
+  SteadyClock::time_point last_accept_wall{};
+  std::int64_t accepted = 0;
+  std::map<std::string, std::int64_t> rejected;
+
+  void onCommand(const lcm::ReceiveBuffer*, const std::string&, const stride_lcm::joint_command_t* cmd) {
+    const CommandVerdict v = sim->accept(*cmd, min_state_seq, max_state_seq);
+    if (v == CommandVerdict::Accepted) {
+      ++accepted;
+      accepted_now = true;
+      last_accept_wall = SteadyClock::now();
+    } else {
+      ++rejected[stride::sim::verdictName(v)];
+    }
+  }
+};
+
+class TrajectoryWriter {
+ public:
+  explicit TrajectoryWriter(const std::string& path) {
+    if (path.empty()) return;
+    out_.open(path);
+    if (!out_) throw std::runtime_error("cannot write --trajectory-out " + path);
+    out_ << "t,seq,x,y,z,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,wx,wy,wz\n";
+    out_.precision(9);
+  }
+  void add(const stride_lcm::robot_state_t& s) {
+    if (!out_.is_open()) return;
+    double r = 0, p = 0, y = 0;
+    stride::sim::rollPitchYaw(s.base_quat, &r, &p, &y);
+    const double k = 180.0 / M_PI;
+    out_ << static_cast<double>(s.utime) * 1e-6 << "," << s.seq << "," << s.base_pos[0] << "," << s.base_pos[1] << ","
+         << s.base_pos[2] << "," << s.base_quat[0] << "," << s.base_quat[1] << "," << s.base_quat[2] << ","
+         << s.base_quat[3] << "," << r * k << "," << p * k << "," << y * k << "," << s.base_lin_vel[0] << ","
+         << s.base_lin_vel[1] << "," << s.base_lin_vel[2] << "," << s.base_ang_vel[0] << "," << s.base_ang_vel[1]
+         << "," << s.base_ang_vel[2] << "\n";
+  }
+
+ private:
+  std::ofstream out_;
+};
+
+std::string hex64(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+// Waits until the LCM socket is readable or the absolute deadline passes; handles one message if any.
+void handleUntil(lcm::LCM& lcm, SteadyClock::time_point deadline) {
+  for (;;) {
+    const auto now = SteadyClock::now();
+    if (now >= deadline) return;
+    const auto us = std::chrono::duration_cast<std::chrono::microseconds>(deadline - now).count();
+    fd_set fds;
+    FD_ZERO(&fds);
+    const int fd = lcm.getFileno();
+    FD_SET(fd, &fds);
+    timeval tv{static_cast<time_t>(us / 1000000), static_cast<suseconds_t>(us % 1000000)};
+    const int r = select(fd + 1, &fds, nullptr, nullptr, &tv);
+    if (r > 0) {
+      lcm.handle();
+      return;
+    }
+    if (r < 0 && errno != EINTR) throw std::runtime_error("select on the LCM socket failed");
+    if (g_stop) return;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args args = parseArgs(argc, argv);
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+
+  stride::scenario::Scenario scenario;
+  try {
+    scenario = stride::scenario::loadScenarioFile(args.scenario);
+  } catch (const std::exception& e) {
+    std::cerr << "stride_sim: " << e.what() << "\n";
+    return 3;
+  }
+  const double duration = args.duration ? *args.duration : scenario.duration_s;
+
+  try {
+    const auto description =
+        stride::robot::RobotDescription::fromUrdfFile(stride::robot::RobotDescription::defaultUrdfPath());
+    stride::sim::SimOptions options;
+    options.initial = args.initial == "crouch" ? stride::sim::InitialPose::Crouch : stride::sim::InitialPose::Stand;
+    options.noise = args.noise;
+    options.seed = args.seed;
+    options.damping_kd = args.damping_kd;
+    Simulator sim(description, scenario, options);
+
+    lcm::LCM lcm(args.lcm_url);
+    if (!lcm.good()) throw std::runtime_error("LCM could not start on '" + args.lcm_url + "'");
+    CommandInbox inbox;
+    inbox.sim = &sim;
+    lcm.subscribe(stride_lcm::channels::kCommand, &CommandInbox::onCommand, &inbox);
+
+    TrajectoryWriter trajectory(args.trajectory_out);
+    std::unique_ptr<stride::sim::Renderer> renderer;
+    std::int64_t render_ticks = 0;
+    int frames = 0;
+    if (!args.render_dir.empty()) {
+      std::filesystem::create_directories(args.render_dir);
+      renderer = std::make_unique<stride::sim::Renderer>(sim.model().model(), args.render_width, args.render_height,
+                                                         sim.model().index().base_body);
+      render_ticks = std::max<std::int64_t>(1, std::llround(args.render_every_s / sim.period()));
+    }
+    auto renderIfDue = [&]() {
+      if (!renderer || sim.seq() % render_ticks != 0) return;
+      char name[64];
+      std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(sim.seq()));
+      renderer->renderPng(sim.data(), (std::filesystem::path(args.render_dir) / name).string());
+      ++frames;
+    };
+
+    const std::int64_t total_ticks = std::llround(duration / sim.period());
+    const auto wall_start = SteadyClock::now();
+    auto wallLimitHit = [&]() {
+      return args.max_wall_s > 0 &&
+             std::chrono::duration<double>(SteadyClock::now() - wall_start).count() > args.max_wall_s;
+    };
+    std::int64_t watchdog_trips = 0, damping_ticks = 0, overruns = 0;
+    std::string stop_reason = "duration";
+    bool had_fresh = false;
+
+    auto publishState = [&]() {
+      lcm.publish(stride_lcm::channels::kState, &sim.state());
+      trajectory.add(sim.state());
+      renderIfDue();
+    };
+    publishState();
+
+    if (args.mode == "lockstep") {
+      bool first = true;
+      while (sim.seq() < total_ticks) {
+        if (g_stop) { stop_reason = "signal"; break; }
+        if (wallLimitHit()) { stop_reason = "max_wall"; break; }
+        if (args.stop_on_fall && sim.fall().fell) { stop_reason = "fell"; break; }
+        inbox.min_state_seq = inbox.max_state_seq = sim.seq();
+        inbox.accepted_now = false;
+        const auto wait_start = SteadyClock::now();
+        const double timeout = first ? args.startup_timeout_s : args.lockstep_timeout_s;
+        const auto deadline = wait_start + std::chrono::duration_cast<SteadyClock::duration>(
+                                               std::chrono::duration<double>(timeout));
+        auto resend = wait_start + std::chrono::milliseconds(100);
+        while (!inbox.accepted_now && !g_stop && SteadyClock::now() < deadline) {
+          handleUntil(lcm, std::min(deadline, first ? resend : deadline));
+          if (wallLimitHit()) break;
+          if (first && !inbox.accepted_now && SteadyClock::now() >= resend) {
+            lcm.publish(stride_lcm::channels::kState, &sim.state());
+            resend += std::chrono::milliseconds(100);
+          }
+        }
+        if (g_stop) { stop_reason = "signal"; break; }
+        if (!inbox.accepted_now) {
+          if (wallLimitHit()) { stop_reason = "max_wall"; break; }
+          ++watchdog_trips;
+          sim.holdDamping();
+        }
+        if (sim.dampingHeld()) ++damping_ticks;
+        first = false;
+        sim.tick();
+        publishState();
+      }
+    } else {
+      // Realtime: absolute deadlines on the steady clock; late ticks are counted and the grid
+      // re-anchored instead of bursting to catch up.
+      const auto period = std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(sim.period()));
+      const auto watchdog = std::chrono::duration_cast<SteadyClock::duration>(
+          std::chrono::duration<double>(args.watchdog_ms * 1e-3));
+      const std::int64_t window = std::max<std::int64_t>(0, std::llround(args.watchdog_ms * 1e-3 / sim.period()));
+      auto deadline = SteadyClock::now() + period;
+      while (sim.seq() < total_ticks) {
+        if (g_stop) { stop_reason = "signal"; break; }
+        if (wallLimitHit()) { stop_reason = "max_wall"; break; }
+        if (args.stop_on_fall && sim.fall().fell) { stop_reason = "fell"; break; }
+        inbox.min_state_seq = sim.seq() - window;
+        inbox.max_state_seq = sim.seq();
+        while (!g_stop && SteadyClock::now() < deadline) handleUntil(lcm, deadline);
+        const auto now = SteadyClock::now();
+        const bool fresh = inbox.accepted > 0 && now - inbox.last_accept_wall <= watchdog;
+        if (!fresh) {
+          if (had_fresh) ++watchdog_trips;
+          sim.holdDamping();
+        }
+        had_fresh = fresh;
+        if (sim.dampingHeld()) ++damping_ticks;
+        sim.tick();
+        publishState();
+        deadline += period;
+        if (SteadyClock::now() > deadline + period) {
+          ++overruns;
+          deadline = SteadyClock::now() + period;
+        }
+      }
+    }
+
+    const double wall = std::chrono::duration<double>(SteadyClock::now() - wall_start).count();
+    const auto& st = sim.state();
+    double roll = 0, pitch = 0, yaw = 0;
+    stride::sim::rollPitchYaw(st.base_quat, &roll, &pitch, &yaw);
+    std::int64_t rejected_total = 0;
+    nlohmann::json by_reason = nlohmann::json::object();
+    for (const char* r : {"wrong_state_seq", "out_of_order", "non_finite", "bad_mode", "bad_gain"}) {
+      const auto it = inbox.rejected.find(r);
+      const std::int64_t n = it == inbox.rejected.end() ? 0 : it->second;
+      by_reason[r] = n;
+      rejected_total += n;
+    }
+    nlohmann::json j;
+    j["scenario"] = scenario.name;
+    j["mode"] = args.mode;
+    j["initial"] = args.initial;
+    j["sim_time_s"] = sim.simTime();
+    j["wall_time_s"] = wall;
+    j["real_time_factor"] = wall > 0 ? sim.simTime() / wall : 0.0;
+    j["ticks"] = sim.seq();
+    j["completed"] = stop_reason == "duration";
+    j["stop_reason"] = stop_reason;
+    j["commands_accepted"] = inbox.accepted;
+    j["commands_rejected"] = rejected_total;
+    j["rejected_by_reason"] = by_reason;
+    j["watchdog_trips"] = watchdog_trips;
+    j["damping_ticks"] = damping_ticks;
+    j["overruns"] = overruns;
+    j["pushes_applied"] = sim.pushesApplied();
+    j["fell"] = sim.fall().fell;
+    j["fell_reason"] = sim.fall().reason;
+    j["fell_time_s"] = sim.fall().fell ? nlohmann::json(sim.fall().time_s) : nlohmann::json(nullptr);
+    j["final_base"] = {{"x", st.base_pos[0]}, {"y", st.base_pos[1]}, {"z", st.base_pos[2]}, {"yaw_deg", yaw * 180 / M_PI}};
+    j["distance_m"] = std::hypot(st.base_pos[0] - scenario.start.x, st.base_pos[1] - scenario.start.y);
+    j["noise"] = args.noise && scenario.noise.enabled;
+    j["frames_rendered"] = frames;
+    if (renderer) j["render_backend"] = renderer->backend();
+    j["trajectory_digest"] = hex64(sim.digest());
+    std::cout << j.dump() << std::endl;
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "stride_sim: " << e.what() << "\n";
+    return 4;
+  }
+}

@@ -1,0 +1,107 @@
+#pragma once
+// The physics side of stride_sim: scene from a scenario, initial pose, one 2.5 ms control tick
+// (5 substeps of 0.5 ms, the joint PD evaluated every substep like a drive's inner loop),
+// command validation, sensor frame with seeded noise, pushes, the fall check and the
+// trajectory digest. No LCM, no clocks: the caller (main.cpp) decides when a tick runs.
+
+#include <stride/robot/mujoco_model.hpp>
+#include <stride/scenario/scenario.hpp>
+#include <stride_lcm/joint_command_t.hpp>
+#include <stride_lcm/robot_state_t.hpp>
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <vector>
+#include <string>
+
+namespace stride::sim {
+
+enum class InitialPose { Stand, Crouch };
+
+struct SimOptions {
+  InitialPose initial = InitialPose::Stand;
+  bool noise = true;                        // scenario noise (if the scenario has any)
+  std::optional<std::uint64_t> seed;        // overrides the scenario's noise seed
+  double damping_kd = 3.0;                  // N m s / rad, MODE_DAMPING and watchdog
+  double torque_limit = 80.0;               // N m, |tau| clamp
+  double contact_force_threshold = 1.0;     // N, foot_contact when the normal force exceeds it
+  double crouch_base_height = 0.30;         // m above the terrain for --initial crouch
+  int substeps = 5;                         // per control tick
+};
+
+enum class CommandVerdict { Accepted, WrongStateSeq, OutOfOrder, NonFinite, BadMode, BadGain };
+const char* verdictName(CommandVerdict v);
+
+struct FallStatus {
+  bool fell = false;
+  std::string reason;  // "base_low" | "tilt" | "body_contact:<geom>"
+  double time_s = 0.0;
+};
+
+class Simulator {
+ public:
+  Simulator(const robot::RobotDescription& description, const scenario::Scenario& scenario, const SimOptions& options);
+
+  // Checks a command: it must answer a state with seq in [min_state_seq, max_state_seq]
+  // (lockstep: exactly the current one), have a seq above the last accepted one, a known mode,
+  // finite numbers and non-negative gains. Does not apply it.
+  CommandVerdict validate(const stride_lcm::joint_command_t& cmd, std::int64_t min_state_seq,
+                          std::int64_t max_state_seq) const;
+  // Validates; on Accepted the command becomes the one the following ticks apply.
+  CommandVerdict accept(const stride_lcm::joint_command_t& cmd, std::int64_t min_state_seq,
+                        std::int64_t max_state_seq);
+  // The command for the next tick: joint damping (watchdog or MODE_DAMPING).
+  void holdDamping();
+
+  // Advances one control tick with the held command (or damping); seq and sim time advance.
+  void tick();
+
+  // The state at the current tick (seq(), simTime()), sensors with noise, ground-truth base.
+  const stride_lcm::robot_state_t& state() const { return state_; }
+  std::int64_t seq() const { return seq_; }
+  double simTime() const { return static_cast<double>(seq_) * period_; }
+  double period() const { return period_; }
+
+  const FallStatus& fall() const { return fall_; }
+  std::uint64_t digest() const { return digest_; }
+  int pushesApplied() const { return pushes_applied_; }
+  bool dampingHeld() const { return damping_; }
+
+  const robot::MujocoModel& model() const { return model_; }
+  const mjData* data() const { return data_.get(); }
+  const scenario::Scenario& scenario() const { return scenario_; }
+
+ private:
+  void placeInitialPose();
+  void computeTorques();
+  void applyPushes(double t);
+  void updateState();
+  void updateFall();
+  void digestQpos();
+
+  const robot::RobotDescription& description_;
+  scenario::Scenario scenario_;
+  SimOptions options_;
+  robot::MujocoModel model_;
+  robot::MjDataPtr data_;
+  scenario::Rng noise_rng_;
+  double period_ = 0.0025;
+
+  std::int64_t seq_ = 0;
+  std::int64_t last_cmd_seq_ = -1;
+  bool has_cmd_seq_ = false;
+  stride_lcm::joint_command_t cmd_{};
+  bool damping_ = true;
+  robot::JointVector tau_ = robot::JointVector::Zero();
+  std::vector<bool> push_started_;
+  int pushes_applied_ = 0;
+  stride_lcm::robot_state_t state_{};
+  FallStatus fall_;
+  std::uint64_t digest_ = 0xcbf29ce484222325ull;  // FNV-1a 64 offset basis
+};
+
+// Roll and pitch (ZYX Euler) of a quaternion w x y z, radians.
+void rollPitchYaw(const double quat_wxyz[4], double* roll, double* pitch, double* yaw);
+
+}  // namespace stride::sim

@@ -91,9 +91,9 @@ Renderer::Renderer(const mjModel* model, int width, int height, int track_body) 
   mjv_defaultCamera(&r.camera);
   r.camera.type = mjCAMERA_TRACKING;
   r.camera.trackbodyid = track_body;
-  r.camera.distance = 2.6;
+  r.camera.distance = 2.2;
   r.camera.azimuth = 135;
-  r.camera.elevation = -20;
+  r.camera.elevation = -18;
   mjv_defaultOption(&r.option);
   r.rgb.resize(static_cast<size_t>(width) * height * 3);
 }

@@ -184,6 +184,7 @@ void Simulator::tick() {
     mj_step(m, data_.get());
   }
   ++seq_;
+  data_->time = static_cast<double>(seq_ * options_.substeps) * dt;  // exact, no summed round-off
   // Sensors and contacts of the new state (mj_step leaves them from before its integration).
   mj_forward(m, data_.get());
   digestQpos();

@@ -12,3 +12,7 @@ stride_add_gtest(test_sim_lockstep LABEL sil TIMEOUT 240
   SOURCES test_sim_lockstep.cpp
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_sim_lockstep stride_sim stride_sim_pd_peer)
+
+stride_add_gtest(test_simulator LABEL unit
+  SOURCES test_simulator.cpp
+  LIBS stride_sim_core mujoco::mujoco)

@@ -103,6 +103,7 @@ struct XmlWriter {
     const bool foot = link.name.size() > 5 && link.name.compare(link.name.size() - 5, 5, "_FOOT") == 0;
     std::string name = link.name + "/" + (col.name.empty() ? std::to_string(k) : col.name);
     std::string s = "<geom name=\"" + name + "\" class=\"" + (foot ? "foot" : "robot") + "\"" + poseAttrs(col.origin);
+    if (link.getParent() == nullptr) s += " rgba=\"0.25 0.25 0.27 1\"";  // the base darker than the legs
     switch (col.geometry->type) {
       case urdf::Geometry::SPHERE: {
         const auto& g = static_cast<const urdf::Sphere&>(*col.geometry);

@@ -1,0 +1,221 @@
+// The physics side of stride_sim without LCM: initial poses on the terrain, sensors at rest,
+// command validation, torque limits, damping and the fall check, pushes, noise determinism.
+#include "simulator.hpp"
+
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <string>
+
+using stride::robot::kNumJoints;
+using stride::robot::RobotDescription;
+using stride::scenario::parseScenario;
+using stride::sim::CommandVerdict;
+using stride::sim::InitialPose;
+using stride::sim::SimOptions;
+using stride::sim::Simulator;
+using stride_lcm::joint_command_t;
+
+namespace {
+
+const RobotDescription& description() {
+  static const RobotDescription d = RobotDescription::fromUrdfFile(RobotDescription::defaultUrdfPath());
+  return d;
+}
+
+joint_command_t holdNominal(std::int64_t seq, std::int64_t state_seq) {
+  joint_command_t c{};
+  c.seq = seq;
+  c.state_seq = state_seq;
+  c.mode = joint_command_t::MODE_TORQUE_PD;
+  for (int i = 0; i < kNumJoints; ++i) {
+    c.q_des[i] = description().nominalJoints()[i];
+    c.kp[i] = 300;
+    c.kd[i] = 8;
+  }
+  return c;
+}
+
+// Runs n ticks answering every state with the nominal PD hold.
+void standFor(Simulator* sim, int n, std::int64_t* cmd_seq) {
+  for (int k = 0; k < n; ++k) {
+    ASSERT_EQ(sim->accept(holdNominal(++*cmd_seq, sim->seq()), sim->seq(), sim->seq()), CommandVerdict::Accepted);
+    sim->tick();
+  }
+}
+
+double minFootClearance(const Simulator& sim) {
+  double lowest = 1e9;
+  for (int leg = 0; leg < 4; ++leg) {
+    const int g = sim.model().index().foot_geom[static_cast<size_t>(leg)];
+    const double* p = sim.data()->geom_xpos + 3 * g;
+    lowest = std::min(lowest, p[2] - description().footRadius() -
+                                  stride::scenario::terrainHeight(sim.scenario(), p[0], p[1]));
+  }
+  return lowest;
+}
+
+const char* kFlat = "name: t\nduration_s: 10\ngait: stand\n";
+
+}  // namespace
+
+TEST(Simulator, InitialPosesRestOnTheTerrainAtTheStart) {
+  const auto on_box = parseScenario(std::string(kFlat) +
+                                    "start: {x: 2.0, y: 0.5, yaw_deg: 30}\n"
+                                    "terrain: [{type: box, center: [2.0, 0.0, 0.1], size: [2.0, 4.0, 0.2]}]\n");
+  for (InitialPose pose : {InitialPose::Stand, InitialPose::Crouch}) {
+    SimOptions o;
+    o.initial = pose;
+    const Simulator sim(description(), on_box, o);
+    EXPECT_NEAR(minFootClearance(sim), 1e-4, 1e-9);
+    const auto& s = sim.state();
+    EXPECT_NEAR(s.base_pos[0], 2.0, 1e-12);
+    EXPECT_NEAR(s.base_pos[1], 0.5, 1e-12);
+    double r, p, y;
+    stride::sim::rollPitchYaw(s.base_quat, &r, &p, &y);
+    EXPECT_NEAR(y, M_PI / 6, 1e-12);
+    const double expected_h = pose == InitialPose::Stand ? description().srbd().nominal_base_height : 0.30;
+    EXPECT_NEAR(s.base_pos[2], 0.2 + expected_h + 1e-4, 2e-3);
+    EXPECT_EQ(s.seq, 0);
+    EXPECT_FALSE(sim.fall().fell);
+  }
+}
+
+TEST(Simulator, StandingSensorsContactsAndTiming) {
+  const auto sc = parseScenario(kFlat);
+  Simulator sim(description(), sc, SimOptions{});
+  std::int64_t cmd_seq = 0;
+  standFor(&sim, 800, &cmd_seq);  // 2 s
+  const auto& s = sim.state();
+  EXPECT_EQ(s.seq, 800);
+  EXPECT_EQ(s.utime, 2000000);
+  EXPECT_DOUBLE_EQ(sim.simTime(), 2.0);
+  EXPECT_DOUBLE_EQ(sim.data()->time, 2.0);
+  // At rest: the accelerometer reads +g up in the base frame, the gyro nothing, the IMU
+  // orientation is the base's.
+  EXPECT_NEAR(s.imu_acc[2], 9.81, 0.05);
+  EXPECT_NEAR(std::hypot(s.imu_acc[0], s.imu_acc[1]), 0.0, 0.05);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(s.imu_gyro[a], 0.0, 1e-3);
+  for (int a = 0; a < 4; ++a) EXPECT_NEAR(s.imu_quat[a], s.base_quat[a], 1e-9);
+  double total = 0;
+  for (int leg = 0; leg < 4; ++leg) {
+    EXPECT_TRUE(s.foot_contact[leg]) << leg;
+    EXPECT_GT(s.foot_contact_force[leg], 60.0) << leg;
+    total += s.foot_contact_force[leg];
+  }
+  EXPECT_NEAR(total, description().totalMass() * 9.81, 5.0);
+  // Joint torques of the held command: PD about the nominal pose, inside the limits.
+  for (int i = 0; i < kNumJoints; ++i) EXPECT_LT(std::abs(s.joint_tau[i]), 80.0);
+  EXPECT_FALSE(sim.fall().fell);
+  EXPECT_NEAR(s.base_pos[2], description().srbd().nominal_base_height, 0.03);
+}
+
+TEST(Simulator, ValidationReasons) {
+  const auto sc = parseScenario(kFlat);
+  Simulator sim(description(), sc, SimOptions{});
+  auto c = holdNominal(5, 0);
+  c.state_seq = 1;
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::WrongStateSeq);
+  c = holdNominal(5, 0);
+  c.mode = 2;
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::BadMode);
+  c = holdNominal(5, 0);
+  c.tau_ff[11] = INFINITY;
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::NonFinite);
+  c = holdNominal(5, 0);
+  c.kp[2] = -1;
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::BadGain);
+  EXPECT_EQ(sim.accept(holdNominal(5, 0), 0, 0), CommandVerdict::Accepted);
+  EXPECT_EQ(sim.validate(holdNominal(5, 0), 0, 0), CommandVerdict::OutOfOrder);
+  EXPECT_EQ(sim.validate(holdNominal(4, 0), 0, 0), CommandVerdict::OutOfOrder);
+  EXPECT_EQ(sim.validate(holdNominal(6, 0), 0, 0), CommandVerdict::Accepted);
+}
+
+TEST(Simulator, TorquesAreClampedAndDampingModeIgnoresTargets) {
+  const auto sc = parseScenario(kFlat);
+  Simulator sim(description(), sc, SimOptions{});
+  auto c = holdNominal(1, 0);
+  for (int i = 0; i < kNumJoints; ++i) {
+    c.kp[i] = 0;
+    c.kd[i] = 0;
+    c.tau_ff[i] = (i % 2 ? -1 : 1) * 500.0;
+  }
+  ASSERT_EQ(sim.accept(c, 0, 0), CommandVerdict::Accepted);
+  sim.tick();
+  for (int i = 0; i < kNumJoints; ++i) EXPECT_DOUBLE_EQ(sim.state().joint_tau[i], (i % 2 ? -1 : 1) * 80.0);
+  auto d = holdNominal(2, 1);
+  d.mode = joint_command_t::MODE_DAMPING;
+  ASSERT_EQ(sim.accept(d, 1, 1), CommandVerdict::Accepted);
+  EXPECT_TRUE(sim.dampingHeld());
+  sim.tick();
+  // Damping: tau = -kd qd of the last substep (qd measured before that substep's integration).
+  for (int i = 0; i < kNumJoints; ++i) EXPECT_LE(std::abs(sim.state().joint_tau[i]), 80.0);
+  EXPECT_GT(std::abs(sim.state().joint_tau[1]), 0.0);
+}
+
+TEST(Simulator, WithoutCommandsTheRobotCollapsesAndTheFallIsDetected) {
+  const auto sc = parseScenario(kFlat);
+  Simulator sim(description(), sc, SimOptions{});
+  for (int k = 0; k < 1200 && !sim.fall().fell; ++k) {
+    sim.holdDamping();
+    sim.tick();
+  }
+  ASSERT_TRUE(sim.fall().fell);
+  EXPECT_GT(sim.fall().time_s, 0.05);
+  EXPECT_TRUE(sim.fall().reason == "base_low" || sim.fall().reason.rfind("body_contact:", 0) == 0)
+      << sim.fall().reason;
+}
+
+TEST(Simulator, TiltIsAFall) {
+  const auto sc = parseScenario(kFlat);
+  Simulator sim(description(), sc, SimOptions{});
+  auto* d = const_cast<mjData*>(sim.data());
+  // Roll the standing robot by 70 deg in place and lift it: the next tick reports a tilt.
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(70 * M_PI / 180, Eigen::Vector3d::UnitX()));
+  sim.model().setBase(d, Eigen::Vector3d(0, 0, 1.5), q);
+  sim.holdDamping();
+  sim.tick();
+  ASSERT_TRUE(sim.fall().fell);
+  EXPECT_EQ(sim.fall().reason, "tilt");
+}
+
+TEST(Simulator, PushesMoveTheBaseAtTheirTime) {
+  const auto sc = parseScenario(std::string(kFlat) + "pushes: [{at_s: 0.5, force_n: [0, 150, 0], duration_s: 0.2}]\n");
+  Simulator sim(description(), sc, SimOptions{});
+  std::int64_t cmd_seq = 0;
+  standFor(&sim, 200, &cmd_seq);  // to 0.5 s
+  EXPECT_EQ(sim.pushesApplied(), 0);
+  const double y0 = sim.state().base_pos[1];
+  standFor(&sim, 80, &cmd_seq);  // to 0.7 s
+  EXPECT_EQ(sim.pushesApplied(), 1);
+  EXPECT_GT(sim.state().base_lin_vel[1], 0.02);
+  EXPECT_GT(sim.state().base_pos[1], y0);
+  EXPECT_EQ(sim.data()->xfrc_applied[6 * sim.model().index().base_body + 1], 150.0);
+  standFor(&sim, 4, &cmd_seq);
+  EXPECT_EQ(sim.data()->xfrc_applied[6 * sim.model().index().base_body + 1], 0.0);
+}
+
+TEST(Simulator, NoiseIsSeededAndOnlyInTheSensors) {
+  const auto sc = parseScenario(std::string(kFlat) + "noise: {seed: 4}\n");
+  SimOptions seeded, other, off;
+  other.seed = 5;
+  off.noise = false;
+  Simulator a(description(), sc, seeded), b(description(), sc, seeded), c(description(), sc, other),
+      quiet(description(), sc, off);
+  std::int64_t sa = 0, sb = 0, scq = 0, sq = 0;
+  standFor(&a, 100, &sa);
+  standFor(&b, 100, &sb);
+  standFor(&c, 100, &scq);
+  standFor(&quiet, 100, &sq);
+  EXPECT_EQ(a.state().joint_pos[0], b.state().joint_pos[0]);
+  EXPECT_EQ(a.state().imu_gyro[2], b.state().imu_gyro[2]);
+  EXPECT_NE(a.state().joint_pos[0], c.state().joint_pos[0]);
+  // The PD acts on true joint angles, so physics (the digest) does not see the noise.
+  EXPECT_EQ(a.digest(), quiet.digest());
+  EXPECT_EQ(a.digest(), c.digest());
+  const double err = a.state().joint_pos[0] - quiet.state().joint_pos[0];
+  EXPECT_NE(err, 0.0);
+  EXPECT_LT(std::abs(err), 0.005);  // 10 sigma of 0.0005 rad
+  EXPECT_EQ(a.state().base_pos[2], quiet.state().base_pos[2]);  // ground truth stays exact
+}

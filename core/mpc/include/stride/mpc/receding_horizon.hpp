@@ -1,0 +1,102 @@
+#pragma once
+// The receding-horizon side of the planner (paper Sec. III-B, III-D), pure and single-threaded:
+// what the MPC thread does each cycle between reading the robot and calling Ipopt.
+//   measurement (robot state, FK)  ->  predicted initial state (eq. 3-4)
+//   previous plan + prediction     ->  next Task (constant-size segment: feet mid-swing keep it)
+//   previous plan + Task           ->  heuristic initial guess (reuse the overlap, interpolate the rest)
+//   solved plan                    ->  WbcReference at any time (base origin, not CoM)
+
+#include <stride/planner/problem.hpp>
+#include <stride/planner/solution.hpp>
+#include <stride/planner/solver.hpp>
+#include <stride/robot/robot_description.hpp>
+#include <stride/wbc/types.hpp>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace stride::mpc {
+
+using planner::Vec2;
+using planner::Vec3;
+inline constexpr int kNumFeet = planner::kNumFeet;
+
+// A plan as the runtime holds it: a solution whose t = 0 is the absolute time t0 (runtime clock).
+struct MpcPlan {
+  double t0 = 0.0;
+  int64_t cycle = 0;
+  planner::Solution solution;
+  std::array<double, kNumFeet> touchdown_speed{};  // planned downward speed at each foot's touchdown
+  std::array<planner::FootState, kNumFeet> start_feet{};  // the task's feet (for swings in flight at t0)
+  double startTime() const { return t0; }
+  double endTime() const { return t0 + solution.horizon(); }
+  bool covers(double t) const { return solution.valid() && t >= t0 - 1e-9 && t <= endTime() + 1e-9; }
+  planner::PlanSample sample(double t) const { return solution.sample(t - t0); }
+};
+
+// The robot now, in the planner's terms: CoM state (world) and feet (world) from the measured
+// base pose, joints and forward kinematics.
+struct Measurement {
+  double t = 0.0;
+  planner::BaseState com;
+  std::array<Vec3, kNumFeet> foot{};
+  std::array<bool, kNumFeet> contact{};
+};
+Measurement measure(const wbc::WbcState& state, const robot::RobotDescription& robot, const planner::PlannerModel& model);
+
+// eq. (3)-(4): chi_hat(t_next) = chi*(t_next) + alpha (chi(t) - chi*(t)), per base component.
+struct PredictionGains {
+  double position = 0.5;
+  double orientation = 0.5;
+  double linear_velocity = 0.5;
+  double angular_velocity = 0.5;
+};
+planner::BaseState predictBase(const MpcPlan& plan, double t_next, const Measurement& now, const PredictionGains& alpha);
+
+// The user's SE(2) goal, clamped to what one segment can reach from `start` (the planner rejects
+// goals out of reach; far goals become a mid-motion goal on the way). clamped: set when it was.
+struct SegmentLimits {
+  double max_distance = 0.6;  // m per segment (over the horizon)
+  double max_yaw = 0.8;       // rad per segment
+};
+struct UserGoal {
+  double x = 0.0, y = 0.0, yaw = 0.0;
+};
+planner::Goal segmentGoal(const planner::BaseState& start, const UserGoal& goal, const SegmentLimits& limits, bool* clamped);
+
+// Phase of a foot in a plan at plan time tau.
+enum class PlanPhase { kFixedSwing, kStance1, kSwing, kStance2 };  // kFixedSwing: in flight at the plan's t0
+PlanPhase phaseAt(const planner::FootSchedule& s, double tau);
+
+struct GaitConfig {
+  double horizon = 1.2;  // s
+  planner::GaitTiming timing;
+};
+
+// The next segment's task at t_next: the base from the prediction, each foot's phase and timing
+// from the previous plan (a foot in swing keeps that swing), its position measured where it is
+// in a stance that continues (alpha = 1), planned otherwise (alpha = 0), and gait offsets that
+// continue the previous plan's lift-offs. Without a previous plan: all feet in stance where
+// they are. Throws std::invalid_argument (from Task::validate) on an unusable state.
+planner::Task nextTask(const MpcPlan* previous, double t_next, const Measurement& now, const planner::BaseState& predicted,
+                       const planner::Goal& goal, terrain::TerrainPtr terrain, const GaitConfig& gait,
+                       const planner::PlannerModel& model, const planner::PlannerParams& params);
+
+// The heuristic initializer (Sec. III-B): the naive periodic guess, with the base nodes that
+// overlap the previous plan taken from it and the rest interpolated to the goal.
+std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, const MpcPlan* previous, double t_next);
+
+// The initial-state target of a task (base and first footholds) for in-solver refreshes.
+planner::InitialStateTarget targetFor(const planner::Task& task);
+
+// Samples a plan into the controller's reference: base origin (the planner tracks the CoM),
+// quaternion, world twist and accelerations, feet, contacts, forces, terrain normals, and the
+// touchdown speed a late foot keeps descending with.
+wbc::WbcReference toReference(const MpcPlan& plan, double t, const planner::PlannerModel& model);
+
+// Touchdown vertical speeds of a solution (from its touchdown-velocity variables).
+std::array<double, kNumFeet> touchdownSpeeds(const planner::Solution& solution);
+
+}  // namespace stride::mpc

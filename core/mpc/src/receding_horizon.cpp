@@ -1,0 +1,319 @@
+#include "stride/mpc/receding_horizon.hpp"
+
+#include <stride/init/naive_guess.hpp>
+#include <stride/planner/euler.hpp>
+
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+
+namespace stride::mpc {
+
+using planner::BaseState;
+using planner::FootPhase;
+using planner::PlanSample;
+
+namespace {
+
+double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+Vec3 eulerOf(const Eigen::Matrix3d& R) {
+  // ZYX: R = Rz(yaw) Ry(pitch) Rx(roll).
+  return Vec3(std::atan2(R(2, 1), R(2, 2)), -std::asin(std::clamp(R(2, 0), -1.0, 1.0)), std::atan2(R(1, 0), R(0, 0)));
+}
+
+// Stance z on the terrain surface (the planner's stance constraint), xy as measured.
+Vec3 onTerrain(const Vec3& p, const terrain::Terrain& t, double radius) {
+  return Vec3(p.x(), p.y(), t.height(p.x(), p.y()) + radius);
+}
+
+constexpr double kMinRemainingSwing = 0.03;  // s: a swing this close to touchdown counts as landed
+
+}  // namespace
+
+Measurement measure(const wbc::WbcState& st, const robot::RobotDescription& robot, const planner::PlannerModel& model) {
+  Measurement m;
+  m.t = st.time;
+  const Eigen::Matrix3d R = st.base_quat.normalized().toRotationMatrix();
+  const Vec3 c = R * model.com_base;
+  const Vec3 w = R * st.base_ang_vel;
+  m.com.position = st.base_pos + c;
+  m.com.linear_velocity = st.base_lin_vel + w.cross(c);
+  m.com.euler = eulerOf(R);
+  m.com.angular_velocity = w;
+  for (int i = 0; i < kNumFeet; ++i) {
+    m.foot[static_cast<size_t>(i)] = st.base_pos + R * robot.footPositionBase(i, st.q.segment<3>(3 * i));
+    m.contact[static_cast<size_t>(i)] = st.foot_contact[static_cast<size_t>(i)];
+  }
+  return m;
+}
+
+BaseState predictBase(const MpcPlan& plan, double t_next, const Measurement& now, const PredictionGains& a) {
+  const PlanSample ref_next = plan.sample(t_next), ref_now = plan.sample(now.t);
+  BaseState p;
+  p.position = ref_next.base_position + a.position * (now.com.position - ref_now.base_position);
+  p.linear_velocity = ref_next.base_linear_velocity + a.linear_velocity * (now.com.linear_velocity - ref_now.base_linear_velocity);
+  p.angular_velocity =
+      ref_next.base_angular_velocity + a.angular_velocity * (now.com.angular_velocity - ref_now.base_angular_velocity);
+  for (int k = 0; k < 3; ++k) p.euler[k] = ref_next.base_euler[k] + a.orientation * wrapAngle(now.com.euler[k] - ref_now.base_euler[k]);
+  return p;
+}
+
+planner::Goal segmentGoal(const BaseState& start, const UserGoal& goal, const SegmentLimits& lim, bool* clamped) {
+  planner::Goal g;
+  Vec2 d(goal.x - start.position.x(), goal.y - start.position.y());
+  const double dist = d.norm();
+  bool c = false;
+  if (dist > lim.max_distance) {
+    d *= lim.max_distance / dist;
+    c = true;
+  }
+  double dyaw = wrapAngle(goal.yaw - start.euler[2]);
+  if (std::abs(dyaw) > lim.max_yaw) {
+    dyaw = std::copysign(lim.max_yaw, dyaw);
+    c = true;
+  }
+  g.x = start.position.x() + d.x();
+  g.y = start.position.y() + d.y();
+  g.yaw = start.euler[2] + dyaw;
+  g.stop = !c;
+  if (clamped) *clamped = c;
+  return g;
+}
+
+PlanPhase phaseAt(const planner::FootSchedule& s, double tau) {
+  if (s.starts_in_swing && tau < s.window_start) return PlanPhase::kFixedSwing;
+  if (tau < s.lift_off) return PlanPhase::kStance1;
+  if (tau < s.touchdown) return PlanPhase::kSwing;
+  return PlanPhase::kStance2;
+}
+
+planner::Task nextTask(const MpcPlan* prev, double t_next, const Measurement& now, const BaseState& predicted,
+                       const planner::Goal& goal, terrain::TerrainPtr terrain, const GaitConfig& gait,
+                       const planner::PlannerModel& model, const planner::PlannerParams& params) {
+  planner::Task task;
+  task.terrain = std::move(terrain);
+  task.horizon = gait.horizon;
+  task.gait = gait.timing;
+  task.start = predicted;
+  task.goal = goal;
+  const terrain::Terrain& ter = *task.terrain;
+  const double T = gait.horizon;
+  const double cycle = (1.0 - gait.timing.cycle_factor) * T;
+  const double stance_time = gait.timing.duty_factor * cycle;
+  for (int i = 0; i < kNumFeet; ++i) {
+    planner::FootState& f = task.feet[static_cast<size_t>(i)];
+    const Vec3& measured = now.foot[static_cast<size_t>(i)];
+    const bool in_contact = now.contact[static_cast<size_t>(i)];
+    if (!prev) {
+      f.phase = FootPhase::kStance;
+      f.position = onTerrain(measured, ter, model.foot_radius);
+      f.time_in_phase = 0.0;
+      continue;
+    }
+    const planner::FootSchedule s = prev->solution.schedule(i);
+    const double tau = t_next - prev->t0, tau_now = now.t - prev->t0;
+    PlanPhase ph = phaseAt(s, tau);
+    const PlanSample ps = prev->sample(t_next);
+    double landing = 0.0;  // s from t_next until this foot's current or next stance starts
+    if (ph == PlanPhase::kSwing && s.touchdown - tau < kMinRemainingSwing) ph = PlanPhase::kStance2;
+    if (ph == PlanPhase::kFixedSwing && s.window_start - tau < kMinRemainingSwing) ph = PlanPhase::kStance1;
+    switch (ph) {
+      case PlanPhase::kFixedSwing: {
+        const planner::FootState& f0 = prev->start_feet[static_cast<size_t>(i)];
+        f.phase = FootPhase::kSwing;
+        f.swing_duration = f0.swing_duration;
+        f.time_in_phase = f0.time_in_phase + tau;
+        f.touchdown_xy = f0.touchdown_xy;
+        f.position = ps.foot_position[static_cast<size_t>(i)];
+        f.velocity = ps.foot_velocity[static_cast<size_t>(i)];
+        landing = s.window_start - tau;
+        break;
+      }
+      case PlanPhase::kSwing:
+        f.phase = FootPhase::kSwing;
+        f.swing_duration = s.touchdown - s.lift_off;
+        f.time_in_phase = tau - s.lift_off;
+        f.touchdown_xy = s.stance2.head<2>();
+        f.position = ps.foot_position[static_cast<size_t>(i)];
+        f.velocity = ps.foot_velocity[static_cast<size_t>(i)];
+        landing = s.touchdown - tau;
+        break;
+      case PlanPhase::kStance1:
+      case PlanPhase::kStance2: {
+        const bool first = ph == PlanPhase::kStance1;
+        const double began = first ? s.window_start : s.touchdown;
+        f.phase = FootPhase::kStance;
+        f.time_in_phase = std::max(0.0, tau - began);
+        // alpha = 1: the foot is in this same stance now and stays in it: take where it is.
+        const bool same_stance_now = in_contact && phaseAt(s, tau_now) == ph;
+        const Vec3 planned = first ? s.stance1 : s.stance2;
+        f.position = onTerrain(same_stance_now ? measured : planned, ter, model.foot_radius);
+        if (first) {
+          // Keep the previous plan's lift-off.
+          task.gait.offsets[static_cast<size_t>(i)] = std::clamp((s.lift_off - tau) / T, params.lift_off_margin / T, 1.0);
+          continue;
+        }
+        landing = began - tau;  // <= 0: already down
+        break;
+      }
+    }
+    // The next lift-off continues the periodic gait: one stance after this foot lands.
+    task.gait.offsets[static_cast<size_t>(i)] =
+        std::clamp((landing + stance_time) / T, (std::max(landing, 0.0) + params.min_stance) / T, 1.0);
+  }
+  return task;
+}
+
+std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, const MpcPlan* prev, double t_next) {
+  std::vector<double> x = init::naiveGuess(problem);
+  if (!prev || !prev->solution.valid()) return x;
+  const planner::ProblemLayout& L = *problem.layout();
+  const double shift = t_next - prev->t0;
+  const double dt = L.horizon / (L.num_base_nodes - 1);
+  const double yaw0 = problem.task().start.euler[2];
+  auto put = [&](int k, const Vec3& r, const Vec3& v, const Vec3& e, const Vec3& ed) {
+    for (int d = 0; d < 3; ++d) {
+      x[static_cast<size_t>(L.baseVar(k, planner::base_var::kPos + d))] = r[d];
+      x[static_cast<size_t>(L.baseVar(k, planner::base_var::kVel + d))] = v[d];
+      x[static_cast<size_t>(L.baseVar(k, planner::base_var::kEuler + d))] = e[d];
+      x[static_cast<size_t>(L.baseVar(k, planner::base_var::kEulerRate + d))] = ed[d];
+    }
+  };
+  auto get = [&](int k, int comp) {
+    return Vec3(x[static_cast<size_t>(L.baseVar(k, comp))], x[static_cast<size_t>(L.baseVar(k, comp + 1))],
+                x[static_cast<size_t>(L.baseVar(k, comp + 2))]);
+  };
+  // Nodes 1.. that the previous plan covers: its values (node 0 is the initial state itself).
+  int last = 0;
+  PlanSample at_last = prev->solution.sample(shift);
+  for (int k = 1; k < L.num_base_nodes; ++k) {
+    const double tau = shift + k * dt;
+    if (tau > prev->solution.horizon() + 1e-9) break;
+    const PlanSample s = prev->solution.sample(tau);
+    Vec3 e = s.base_euler;
+    e[2] = yaw0 + wrapAngle(e[2] - yaw0);
+    const Vec3 ed = planner::euler::rateMatrix<double>(e).lu().solve(s.base_angular_velocity);
+    put(k, s.base_position, s.base_linear_velocity, e, ed);
+    last = k;
+    at_last = s;
+  }
+  // The rest, towards the goal: a cubic per coordinate that continues the previous plan's
+  // position, velocity and acceleration at the last reused node (so the guess keeps the base
+  // acceleration continuous: Hermite splines sampled from one cubic reproduce it) and ends at
+  // a blend of straight extrapolation and the segment goal: over a short remainder (10 Hz: one
+  // 0.1 s polynomial) reaching the goal would take large accelerations the forces do not have,
+  // so the goal constraint is left for the solver; over a long one (1 Hz walk) it is reached.
+  const int N = L.num_base_nodes - 1;
+  if (last > 0 && last < N) {
+    const Vec3 r0 = get(last, planner::base_var::kPos), v0 = get(last, planner::base_var::kVel);
+    const Vec3 e0 = get(last, planner::base_var::kEuler), ed0 = get(last, planner::base_var::kEulerRate);
+    const Vec3 a0 = at_last.base_linear_acceleration;
+    const Eigen::Matrix3d M = planner::euler::rateMatrix<double>(e0);
+    const Vec3 edd0 = M.lu().solve(at_last.base_angular_acceleration - planner::euler::rateMatrixDot<double>(e0, ed0) * ed0);
+    const double S = (N - last) * dt;
+    const double lambda = std::min(1.0, (S / 0.5) * (S / 0.5));
+    const Vec3 r_extra = r0 + v0 * S + 0.5 * a0 * S * S, e_extra = e0 + ed0 * S + 0.5 * edd0 * S * S;
+    const Vec3 r1 = r_extra + lambda * (get(N, planner::base_var::kPos) - r_extra);
+    const Vec3 e1 = e_extra + lambda * (get(N, planner::base_var::kEuler) - e_extra);
+    const Vec3 cr = (r1 - r_extra) / (S * S * S), ce = (e1 - e_extra) / (S * S * S);
+    for (int k = last + 1; k <= N; ++k) {
+      const double t = (k - last) * dt;
+      put(k, r0 + v0 * t + 0.5 * a0 * t * t + cr * t * t * t, v0 + a0 * t + 3.0 * cr * t * t,
+          e0 + ed0 * t + 0.5 * edd0 * t * t + ce * t * t * t, ed0 + edd0 * t + 3.0 * ce * t * t);
+    }
+  }
+  // Feet whose current stance is the previous plan's first stance keep that plan's lift-off,
+  // swing (duration, apex) and landing: the overlapping part of the solution, reused.
+  for (int i = 0; i < kNumFeet; ++i) {
+    const planner::FootLayout& f = L.feet[static_cast<size_t>(i)];
+    if (f.starts_in_swing) continue;
+    const planner::FootSchedule sp = prev->solution.schedule(i);
+    if (phaseAt(sp, shift) != PlanPhase::kStance1) continue;
+    double* b = x.data() + f.offset;
+    const double st1 = sp.lift_off - shift - f.t_start, sw = sp.touchdown - sp.lift_off;
+    if (!(st1 > 0.0) || sp.touchdown - shift >= L.horizon) continue;
+    b[planner::foot_var::kStance1Duration] = st1;
+    b[planner::foot_var::kSwingDuration] = sw;
+    const PlanSample apex = prev->solution.sample(sp.lift_off + 0.5 * sw);
+    for (int d = 0; d < 3; ++d) b[planner::foot_var::kApexPos + d] = apex.foot_position[static_cast<size_t>(i)][d];
+    for (int d = 0; d < 2; ++d) b[planner::foot_var::kApexVelXY + d] = apex.foot_velocity[static_cast<size_t>(i)][d];
+    const auto& pv = prev->solution.variables();
+    const planner::FootLayout& pf = prev->solution.layout().feet[static_cast<size_t>(i)];
+    b[planner::foot_var::kTouchdownVz] = pv[static_cast<size_t>(pf.offset + planner::foot_var::kTouchdownVz)];
+    for (int d = 0; d < 3; ++d) b[planner::foot_var::kStance2Pos + d] = sp.stance2[d];
+  }
+  // Forces where the previous plan covers them: its force (and rate) at each force node's time,
+  // so the reused base accelerations come with the forces that made them.
+  const double mg = L.model.mass * L.model.gravity;
+  for (int i = 0; i < kNumFeet; ++i) {
+    const planner::FootLayout& f = L.feet[static_cast<size_t>(i)];
+    const double* params = x.data() + f.offset;
+    for (int j = 0; j < f.force.numPhases(); ++j) {
+      const auto& phase = f.force.phase(j);
+      if (!phase.contact || phase.polys.empty()) continue;
+      const double t0 = f.force.phaseStart(params, j), d = f.force.phaseDuration(params, j);
+      const double n = static_cast<double>(phase.polys.size());
+      for (size_t p = 0; p < phase.polys.size(); ++p) {
+        for (int end = 0; end < 2; ++end) {
+          const stride::spline::SplineNode& node = f.force.node(phase.polys[p][static_cast<size_t>(end)]);
+          const double t = t0 + (static_cast<double>(p) + end) * d / n;
+          const double tau = t + shift;
+          if (tau < 0.0 || tau > prev->solution.horizon()) continue;
+          const double h = 1e-4;
+          const Vec3 fv = prev->solution.sample(tau).foot_force[static_cast<size_t>(i)] / mg;
+          const Vec3 fd = (prev->solution.sample(std::min(tau + h, prev->solution.horizon())).foot_force[static_cast<size_t>(i)] -
+                           prev->solution.sample(std::max(tau - h, 0.0)).foot_force[static_cast<size_t>(i)]) /
+                          (2.0 * h * mg);
+          for (int c = 0; c < 3; ++c) {
+            if (node.value_param[static_cast<size_t>(c)] != stride::spline::kConstant)
+              x[static_cast<size_t>(f.offset + node.value_param[static_cast<size_t>(c)])] = fv[c];
+            if (node.deriv_param[static_cast<size_t>(c)] != stride::spline::kConstant)
+              x[static_cast<size_t>(f.offset + node.deriv_param[static_cast<size_t>(c)])] = fd[c];
+          }
+        }
+      }
+    }
+  }
+  return x;
+}
+
+planner::InitialStateTarget targetFor(const planner::Task& task) { return planner::initialStateTargetFromTask(task); }
+
+std::array<double, kNumFeet> touchdownSpeeds(const planner::Solution& solution) {
+  std::array<double, kNumFeet> v{};
+  const planner::ProblemLayout& L = solution.layout();
+  for (int i = 0; i < kNumFeet; ++i)
+    v[static_cast<size_t>(i)] = std::max(0.0, -solution.variables()[static_cast<size_t>(L.footVar(i, planner::foot_var::kTouchdownVz))]);
+  return v;
+}
+
+wbc::WbcReference toReference(const MpcPlan& plan, double t, const planner::PlannerModel& model) {
+  const PlanSample s = plan.sample(t);
+  wbc::WbcReference r;
+  const Eigen::Matrix3d R = planner::euler::rotation<double>(s.base_euler);
+  const Vec3 c = R * model.com_base;
+  const Vec3& w = s.base_angular_velocity;
+  const Vec3& wd = s.base_angular_acceleration;
+  r.base_pos = s.base_position - c;
+  r.base_lin_vel = s.base_linear_velocity - w.cross(c);
+  r.base_lin_acc = s.base_linear_acceleration - wd.cross(c) - w.cross(w.cross(c));
+  r.base_quat = Eigen::Quaterniond(R);
+  r.base_ang_vel = w;
+  r.base_ang_acc = wd;
+  const terrain::Terrain& ter = *plan.solution.layout().terrain;
+  for (int i = 0; i < kNumFeet; ++i) {
+    const size_t k = static_cast<size_t>(i);
+    r.foot_pos[k] = s.foot_position[k];
+    r.foot_vel[k] = s.foot_velocity[k];
+    r.foot_acc[k] = s.foot_acceleration[k];
+    r.contact[k] = s.contact[k];
+    r.foot_force[k] = s.foot_force[k];
+    r.contact_normal[k] = ter.normal(s.foot_position[k].x(), s.foot_position[k].y());
+    r.touchdown_speed[k] = plan.touchdown_speed[k];
+  }
+  return r;
+}
+
+}  // namespace stride::mpc

@@ -1,0 +1,166 @@
+// The receding-horizon loop without threads: plan, follow it perfectly for one cycle, predict,
+// build the next constant-size task (feet mid-swing keep their swing), warm it with the heuristic
+// and solve again, several cycles in a row.
+#include <stride/init/naive_guess.hpp>
+#include <stride/mpc/receding_horizon.hpp>
+#include <stride/planner/robot_model.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+using namespace stride;
+using planner::Vec3;
+
+namespace {
+
+struct Fixture {
+  robot::RobotDescription robot = robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath());
+  planner::PlannerModel model = planner::makePlannerModel(robot);
+  planner::PlannerParams params;
+  terrain::TerrainPtr flat = std::make_shared<terrain::FlatTerrain>(0.0);
+  mpc::GaitConfig gait;  // trot-like defaults, 1.2 s
+  planner::SolverOptions options;
+  Fixture() { options.max_iterations = 200; }
+};
+
+// A measurement that is exactly the plan at time t (perfect tracking), feet in contact where planned.
+mpc::Measurement fromPlan(const mpc::MpcPlan& p, double t) {
+  const planner::PlanSample s = p.sample(t);
+  mpc::Measurement m;
+  m.t = t;
+  m.com.position = s.base_position;
+  m.com.euler = s.base_euler;
+  m.com.linear_velocity = s.base_linear_velocity;
+  m.com.angular_velocity = s.base_angular_velocity;
+  for (int i = 0; i < 4; ++i) {
+    m.foot[static_cast<size_t>(i)] = s.foot_position[static_cast<size_t>(i)];
+    m.contact[static_cast<size_t>(i)] = s.contact[static_cast<size_t>(i)];
+  }
+  return m;
+}
+
+mpc::MpcPlan solved(const planner::TrajectoryProblem& problem, const planner::SolveResult& r, double t0, int64_t cycle) {
+  mpc::MpcPlan p;
+  p.t0 = t0;
+  p.cycle = cycle;
+  p.solution = r.solution;
+  p.touchdown_speed = mpc::touchdownSpeeds(r.solution);
+  p.start_feet = problem.task().feet;
+  return p;
+}
+
+}  // namespace
+
+TEST(RecedingHorizon, CyclesReuseThePreviousPlanAndConverge) {
+  Fixture fx;
+  const planner::Task start_task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
+  mpc::Measurement m;
+  m.t = 0.0;
+  m.com = start_task.start;
+  for (int i = 0; i < 4; ++i) {
+    m.foot[static_cast<size_t>(i)] = start_task.feet[static_cast<size_t>(i)].position;
+    m.contact[static_cast<size_t>(i)] = true;
+  }
+  const mpc::UserGoal user_goal{2.0, 0.0, 0.0};
+  bool clamped = false;
+  planner::Goal goal = mpc::segmentGoal(m.com, user_goal, mpc::SegmentLimits{}, &clamped);
+  EXPECT_TRUE(clamped);
+  EXPECT_NEAR(goal.x, 0.6, 1e-12);
+  EXPECT_FALSE(goal.stop);
+
+  planner::Task task = mpc::nextTask(nullptr, 0.0, m, m.com, goal, fx.flat, fx.gait, fx.model, fx.params);
+  auto problem = std::make_unique<planner::TrajectoryProblem>(fx.model, fx.params, task);
+  planner::SolveResult r = planner::solve(*problem, init::naiveGuess(*problem), fx.options);
+  ASSERT_TRUE(r.stats.converged) << r.stats.status << " " << r.stats.final_inf_pr << " in " << r.stats.worst_group;
+  mpc::MpcPlan plan = solved(*problem, r, 0.0, 0);
+
+  const double period = 0.1;
+  int swings_in_flight = 0;
+  for (int cycle = 1; cycle <= 6; ++cycle) {
+    const double t_next = cycle * period;
+    const mpc::Measurement now = fromPlan(plan, t_next - 0.5 * period);
+    const planner::BaseState predicted = mpc::predictBase(plan, t_next, now, mpc::PredictionGains{});
+    // Perfect tracking: the prediction is the plan itself.
+    EXPECT_LT((predicted.position - plan.sample(t_next).base_position).norm(), 1e-9);
+    goal = mpc::segmentGoal(predicted, user_goal, mpc::SegmentLimits{}, &clamped);
+    task = mpc::nextTask(&plan, t_next, now, predicted, goal, fx.flat, fx.gait, fx.model, fx.params);
+    for (const auto& f : task.feet) swings_in_flight += f.phase == planner::FootPhase::kSwing;
+    problem = std::make_unique<planner::TrajectoryProblem>(fx.model, fx.params, task);
+    for (int i = 0; i < 4; ++i) {
+      const auto& f = task.feet[static_cast<size_t>(i)];
+      std::printf("  foot %d %s t_in %.3f swing_dur %.3f pos (%.3f %.3f %.3f) offset %.3f\n", i,
+                  f.phase == planner::FootPhase::kSwing ? "swing " : "stance", f.time_in_phase, f.swing_duration,
+                  f.position.x(), f.position.y(), f.position.z(), task.gait.offsets[static_cast<size_t>(i)]);
+    }
+    std::printf("  variables %d\n", problem->numVariables());
+    if (cycle == 3) {
+      const auto rn = planner::solve(*problem, init::naiveGuess(*problem), fx.options);
+      std::printf("  naive on this task: %d iterations %s\n", rn.stats.iterations, rn.stats.status.c_str());
+    }
+
+    const std::vector<double> heuristic = mpc::heuristicGuess(*problem, &plan, t_next);
+    const std::vector<double> naive = init::naiveGuess(*problem);
+    std::string group_h, group_n;
+    const double viol_h = problem->maxViolation(heuristic.data(), &group_h), viol_n = problem->maxViolation(naive.data(), &group_n);
+    // Reusing the previous plan starts closer to feasibility than the naive guess.
+    EXPECT_LT(viol_h, viol_n) << "cycle " << cycle << ": heuristic worst " << group_h << ", naive worst " << group_n;
+    r = planner::solve(*problem, heuristic, fx.options);
+    std::printf("cycle %d: guess violation heuristic %.3g naive %.3g; solved in %d iterations (%s, inf_pr %.2g, %.1f ms)\n",
+                cycle, viol_h, viol_n, r.stats.iterations, r.stats.status.c_str(), r.stats.final_inf_pr, r.stats.solve_ms);
+    ASSERT_TRUE(r.stats.converged) << "cycle " << cycle << ": " << r.stats.status << " worst " << r.stats.worst_group;
+    plan = solved(*problem, r, t_next, cycle);
+    // The new plan starts where the predicted state is.
+    EXPECT_LT((plan.sample(t_next).base_position - predicted.position).norm(), 1e-3);
+  }
+  EXPECT_GT(swings_in_flight, 0) << "some cycle started with a foot mid-swing";
+  EXPECT_GT(plan.sample(plan.endTime()).base_position.x(), 0.3) << "the plan moves towards the goal";
+}
+
+TEST(RecedingHorizon, PredictionBlendsPlanAndMeasuredError) {
+  Fixture fx;
+  planner::Task task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
+  task.goal.x = 0.3;
+  planner::TrajectoryProblem problem(fx.model, fx.params, task);
+  const planner::SolveResult r = planner::solve(problem, init::naiveGuess(problem), fx.options);
+  ASSERT_TRUE(r.stats.converged);
+  const mpc::MpcPlan plan = solved(problem, r, 10.0, 0);
+  mpc::Measurement now = fromPlan(plan, 10.2);
+  now.com.position += Vec3(0.02, -0.01, 0.005);
+  now.com.euler[2] += 0.05;
+  mpc::PredictionGains zero{0, 0, 0, 0}, one{1, 1, 1, 1};
+  const auto p0 = mpc::predictBase(plan, 10.3, now, zero), p1 = mpc::predictBase(plan, 10.3, now, one);
+  EXPECT_LT((p0.position - plan.sample(10.3).base_position).norm(), 1e-12);
+  EXPECT_LT((p1.position - plan.sample(10.3).base_position - Vec3(0.02, -0.01, 0.005)).norm(), 1e-12);
+  EXPECT_NEAR(p1.euler[2] - plan.sample(10.3).base_euler[2], 0.05, 1e-12);
+}
+
+TEST(RecedingHorizon, ReferenceIsTheBaseOriginWithConsistentDerivatives) {
+  Fixture fx;
+  planner::Task task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
+  task.goal.x = 0.3;
+  task.goal.yaw = 0.3;
+  planner::TrajectoryProblem problem(fx.model, fx.params, task);
+  const planner::SolveResult r = planner::solve(problem, init::naiveGuess(problem), fx.options);
+  ASSERT_TRUE(r.stats.converged);
+  const mpc::MpcPlan plan = solved(problem, r, 0.0, 0);
+  const double h = 1e-5;
+  double worst_v = 0, worst_a = 0, worst_w = 0;
+  for (double t = 0.1234; t < 1.1; t += 0.0731) {  // off the nodes (acceleration is continuous only to the solver tolerance there)
+    const auto a = mpc::toReference(plan, t - h, fx.model), b = mpc::toReference(plan, t + h, fx.model),
+               c = mpc::toReference(plan, t, fx.model);
+    worst_v = std::max(worst_v, ((b.base_pos - a.base_pos) / (2 * h) - c.base_lin_vel).norm());
+    worst_a = std::max(worst_a, ((b.base_lin_vel - a.base_lin_vel) / (2 * h) - c.base_lin_acc).norm());
+    // Angular velocity from the quaternion's rate: dq/dt = 0.5 w q (world w).
+    const Eigen::Quaterniond dq = b.base_quat * a.base_quat.conjugate();
+    const Eigen::AngleAxisd aa(dq);
+    worst_w = std::max(worst_w, (aa.angle() / (2 * h) * aa.axis() - c.base_ang_vel).norm());
+    // The base origin sits com_base below the planner's CoM point.
+    const planner::PlanSample s = plan.sample(t);
+    EXPECT_LT((c.base_pos + c.base_quat * fx.model.com_base - s.base_position).norm(), 1e-12);
+  }
+  EXPECT_LT(worst_v, 1e-6);
+  EXPECT_LT(worst_a, 1e-4);
+  EXPECT_LT(worst_w, 1e-6);
+}

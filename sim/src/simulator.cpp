@@ -73,6 +73,14 @@ Simulator::Simulator(const robot::RobotDescription& description, const scenario:
   if (options_.substeps < 1) throw std::invalid_argument("substeps must be >= 1");
   period_ = model_.model()->opt.timestep * options_.substeps;
   push_started_.assign(scenario_.pushes.size(), false);
+  for (size_t b = 0; b < scenario_.boxes.size(); ++b) {
+    const scenario::Box& box = scenario_.boxes[b];
+    const double yaw = box.yaw_deg * kPi / 180.0;
+    const double hx = 0.5 * (std::abs(std::cos(yaw)) * box.size[0] + std::abs(std::sin(yaw)) * box.size[1]);
+    const double hy = 0.5 * (std::abs(std::sin(yaw)) * box.size[0] + std::abs(std::cos(yaw)) * box.size[1]);
+    terrain_.push_back({model_.index().terrain_geoms[b], box.center[0] - hx, box.center[0] + hx, box.center[1] - hy,
+                        box.center[1] + hy});
+  }
   placeInitialPose();
   mj_forward(model_.model(), data_.get());
   digestQpos();
@@ -113,6 +121,7 @@ void Simulator::placeInitialPose() {
     z = std::max(z, scenario::terrainHeight(scenario_, p[0], p[1]) + r - p[2]);
   }
   model_.setBase(d, robot::Vec3(xy.x(), xy.y(), z + 1e-4), quat);
+  updateActiveTerrain();
   damping_ = true;
   tau_.setZero();
 }
@@ -174,7 +183,21 @@ void Simulator::applyPushes(double t) {
   for (int a = 0; a < 3; ++a) x[a] = f[a];
 }
 
+void Simulator::updateActiveTerrain() {
+  mjModel* m = model_.model();
+  const double* qp = data_->qpos + model_.index().base_qpos_adr;
+  const double r2 = options_.terrain_activation_radius * options_.terrain_activation_radius;
+  for (const TerrainFootprint& t : terrain_) {
+    const double dx = std::max({t.min_x - qp[0], 0.0, qp[0] - t.max_x});
+    const double dy = std::max({t.min_y - qp[1], 0.0, qp[1] - t.max_y});
+    const bool active = dx * dx + dy * dy <= r2;
+    m->geom_contype[t.geom] = active ? robot::kTerrainContype : 0;
+    m->geom_conaffinity[t.geom] = active ? robot::kTerrainConaffinity : 0;
+  }
+}
+
 void Simulator::tick() {
+  updateActiveTerrain();
   const mjModel* m = model_.model();
   const double dt = m->opt.timestep;
   for (int k = 0; k < options_.substeps; ++k) {

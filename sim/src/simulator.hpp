@@ -28,6 +28,10 @@ struct SimOptions {
   double contact_force_threshold = 1.0;     // N, foot_contact when the normal force exceeds it
   double crouch_base_height = 0.30;         // m above the terrain for --initial crouch
   int substeps = 5;                         // per control tick
+  // Terrain boxes farther than this from the base (2D, to the box's footprint) are left out of
+  // collision detection: MuJoCo 2.2's broadphase costs about 0.4 us per colliding geom and
+  // substep, which made a 660-box stepping course run 12x slower. The robot reaches < 1.1 m.
+  double terrain_activation_radius = 1.5;   // m
 };
 
 enum class CommandVerdict { Accepted, WrongStateSeq, OutOfOrder, NonFinite, BadMode, BadGain };
@@ -79,6 +83,7 @@ class Simulator {
   void updateState();
   void updateFall();
   void digestQpos();
+  void updateActiveTerrain();
 
   const robot::RobotDescription& description_;
   scenario::Scenario scenario_;
@@ -95,6 +100,11 @@ class Simulator {
   bool damping_ = true;
   robot::JointVector tau_ = robot::JointVector::Zero();
   std::vector<bool> push_started_;
+  struct TerrainFootprint {
+    int geom;
+    double min_x, max_x, min_y, max_y;
+  };
+  std::vector<TerrainFootprint> terrain_;
   int pushes_applied_ = 0;
   stride_lcm::robot_state_t state_{};
   FallStatus fall_;

@@ -219,3 +219,31 @@ TEST(Simulator, NoiseIsSeededAndOnlyInTheSensors) {
   EXPECT_LT(std::abs(err), 0.005);  // 10 sigma of 0.0005 rad
   EXPECT_EQ(a.state().base_pos[2], quiet.state().base_pos[2]);  // ground truth stays exact
 }
+
+TEST(Simulator, OnlyTerrainNearTheRobotTakesPartInCollisionAndItStillCarriesIt) {
+  // Start in the middle of a stepping course: the feet stand on strips of the step there.
+  const auto sc = parseScenario(std::string(kFlat) +
+                                "start: {x: 3.2, y: 0.0, yaw_deg: 0}\n"
+                                "terrain: [{type: stepping_course, seed: 7, start_x: 1.0, length: 6.0, width: 3.0,"
+                                " spacing: [0.25, 1.0], height: [-0.16, 0.16], yaw_deg: [-15, 15]}]\n");
+  Simulator sim(description(), sc, SimOptions{});
+  const mjModel* m = sim.model().model();
+  int active = 0, near_inactive = 0;
+  for (size_t b = 0; b < sc.boxes.size(); ++b) {
+    const int g = sim.model().index().terrain_geoms[b];
+    const bool on = m->geom_contype[g] != 0;
+    active += on;
+    const double dx = sc.boxes[b].center[0] - 3.2, dy = sc.boxes[b].center[1];
+    if (std::hypot(dx, dy) < 1.2 && !on) ++near_inactive;
+  }
+  EXPECT_GT(active, 20);
+  EXPECT_LT(active, static_cast<int>(sc.boxes.size()) / 2);
+  EXPECT_EQ(near_inactive, 0);
+  std::int64_t cmd_seq = 0;
+  standFor(&sim, 400, &cmd_seq);
+  double total = 0;
+  for (int leg = 0; leg < 4; ++leg) total += sim.state().foot_contact_force[leg];
+  EXPECT_NEAR(total, description().totalMass() * 9.81, 10.0);
+  EXPECT_FALSE(sim.fall().fell) << sim.fall().reason;
+  EXPECT_GT(sim.state().base_pos[2], stride::scenario::terrainHeight(sc, 3.2, 0.0) + 0.45);
+}

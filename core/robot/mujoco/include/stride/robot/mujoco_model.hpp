@@ -27,6 +27,12 @@ typedef struct mjData_ mjData;  // NOLINT
 
 namespace stride::robot {
 
+// Collision bits: robot geoms have contype 1 (conaffinity 2, or 3 with self_collision), terrain
+// geoms contype 2 and conaffinity 1: robot meets terrain, terrain never meets terrain.
+inline constexpr int kRobotContype = 1;
+inline constexpr int kTerrainContype = 2;
+inline constexpr int kTerrainConaffinity = 1;
+
 // A static box of the terrain: centre and full extents in metres, yaw about z in radians.
 struct TerrainBox {
   Vec3 center = Vec3::Zero();

@@ -8,3 +8,14 @@ stride_target_warnings(stride_lmtr_tools)
 add_executable(stride_lmtr_synth src/lmtr_synth_main.cpp)
 target_link_libraries(stride_lmtr_synth PRIVATE stride_lmtr_tools)
 stride_target_warnings(stride_lmtr_synth)
+
+# Expert generation needs the planner (and its robot bridge).
+if(TARGET stride_planner_robot AND TARGET stride_init)
+  add_library(stride_lmtr_expert src/expert.cpp)
+  target_link_libraries(stride_lmtr_expert PUBLIC stride_lmtr_tools stride_lmtr stride_planner PRIVATE stride_init)
+  stride_target_warnings(stride_lmtr_expert)
+
+  add_executable(stride_lmtr_gen src/lmtr_gen_main.cpp)
+  target_link_libraries(stride_lmtr_gen PRIVATE stride_lmtr_expert stride_planner_robot)
+  stride_target_warnings(stride_lmtr_gen)
+endif()

@@ -1,0 +1,125 @@
+#include <stride/lmtr/initializer.hpp>
+
+#include <stride/init/naive_guess.hpp>
+#include <stride/planner/euler.hpp>
+
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace stride::lmtr {
+
+namespace fv = planner::foot_var;
+namespace bv = planner::base_var;
+using Vec3 = Eigen::Vector3d;
+
+std::vector<double> HeuristicInitializer::guess(const planner::TrajectoryProblem& problem) {
+  return init::naiveGuess(problem);
+}
+
+LmtrInitializer::LmtrInitializer(std::shared_ptr<const LmtrModel> model, TaskKind kind)
+    : model_(std::move(model)), kind_(kind), decoder_(model_), lookup_(model_) {
+  model_->requireDims(xDim(kind), kTauDim, std::string("LMTR model for ") + taskKindName(kind) + " tasks");
+  x_.setZero(model_->x_dim);
+  z_.setZero(model_->z_dim);
+  tau_.setZero(model_->tau_dim);
+}
+
+std::unique_ptr<LmtrInitializer> LmtrInitializer::fromFile(const std::string& path, TaskKind kind) {
+  return std::make_unique<LmtrInitializer>(std::make_shared<const LmtrModel>(LmtrModel::load(path)), kind);
+}
+
+void LmtrInitializer::decodeX(const Eigen::Ref<const Eigen::VectorXd>& x) {
+  x_ = x;
+  lookup_result_ = lookup_.lookup(x_, z_);
+  decoder_.decode(z_, x_, tau_);
+}
+
+planner::Task LmtrInitializer::prepare(const InitializerInput& input) {
+  if (std::abs(input.task.horizon - kSegmentHorizon) > 1e-9)
+    throw std::invalid_argument("LmtrInitializer: the model decodes 1.2 s segments; the task's horizon is " +
+                                std::to_string(input.task.horizon) + " s");
+  encodeTask(input.task, input.gamma, input.features, kind_, x_);
+  frame_ = RelativeFrame::ofTask(input.task);
+  lookup_result_ = lookup_.lookup(x_, z_);
+  decoder_.decode(z_, x_, tau_);
+  planner::Task task = input.task;
+  task.goal = segmentGoal(tau_, frame_);
+  task.gait = segmentGait(tau_, input.task, input.task.gait);
+  prepared_ = true;
+  return task;
+}
+
+void projectOntoInitialState(const planner::TrajectoryProblem& problem, std::vector<double>* guess) {
+  const planner::ProblemLayout& L = *problem.layout();
+  if (static_cast<int>(guess->size()) != L.num_variables)
+    throw std::invalid_argument("projectOntoInitialState: guess size differs from the problem's");
+  std::vector<double>& v = *guess;
+  const planner::InitialStateTarget& target = problem.initialStateTarget();
+  const Vec3 rate = planner::euler::rateMatrix<double>(target.base.euler).lu().solve(target.base.angular_velocity);
+  for (int d = 0; d < 3; ++d) {
+    v[static_cast<std::size_t>(L.baseVar(0, bv::kPos + d))] = target.base.position[d];
+    v[static_cast<std::size_t>(L.baseVar(0, bv::kVel + d))] = target.base.linear_velocity[d];
+    v[static_cast<std::size_t>(L.baseVar(0, bv::kEuler + d))] = target.base.euler[d];
+    v[static_cast<std::size_t>(L.baseVar(0, bv::kEulerRate + d))] = rate[d];
+  }
+  for (int i = 0; i < planner::kNumFeet; ++i) {
+    const Eigen::Vector2d& xy = target.foot_xy[static_cast<std::size_t>(i)];
+    v[static_cast<std::size_t>(L.footVar(i, fv::kStance1Pos))] = xy.x();
+    v[static_cast<std::size_t>(L.footVar(i, fv::kStance1Pos + 1))] = xy.y();
+    v[static_cast<std::size_t>(L.footVar(i, fv::kStance1Pos + 2))] = L.terrain->height(xy.x(), xy.y()) + L.model.foot_radius;
+  }
+  std::vector<double> lo(v.size()), hi(v.size());
+  problem.variableBounds(lo.data(), hi.data());
+  for (std::size_t j = 0; j < v.size(); ++j) v[j] = std::clamp(v[j], lo[j], std::max(lo[j], hi[j]));
+}
+
+std::vector<double> LmtrInitializer::guess(const planner::TrajectoryProblem& problem) {
+  if (!prepared_) throw std::logic_error("LmtrInitializer::guess before prepare");
+  std::vector<double> v = decodeSegment(tau_, frame_, *problem.layout());
+  projectOntoInitialState(problem, &v);
+  return v;
+}
+
+std::vector<double> heuristicGuessWithSegmentFootholds(const planner::TrajectoryProblem& problem,
+                                                       const Eigen::Ref<const Eigen::VectorXd>& tau,
+                                                       const RelativeFrame& frame) {
+  const planner::ProblemLayout& L = *problem.layout();
+  std::vector<double> v = init::naiveGuess(problem);
+  const std::vector<double> lmtr = decodeSegment(tau, frame, L);
+  const double swing_height = problem.task().gait.swing_height;
+  for (int i = 0; i < planner::kNumFeet; ++i) {
+    const auto at = [&](const std::vector<double>& src, int local) {
+      const auto j = static_cast<std::size_t>(L.footVar(i, local));
+      return Vec3(src[j], src[j + 1], src[j + 2]);
+    };
+    const Vec3 p1 = at(v, fv::kStance1Pos);
+    Vec3 p2 = at(lmtr, fv::kStance2Pos);
+    p2.z() = L.terrain->height(p2.x(), p2.y()) + L.model.foot_radius;
+    Vec3 apex = 0.5 * (p1 + p2);
+    apex.z() = std::max(p1.z(), p2.z()) + swing_height;
+    const double sw = v[static_cast<std::size_t>(L.footVar(i, fv::kSwingDuration))];
+    const Vec3 va = 1.5 * (p2 - p1) / sw;
+    for (int d = 0; d < 3; ++d) {
+      v[static_cast<std::size_t>(L.footVar(i, fv::kStance2Pos + d))] = p2[d];
+      v[static_cast<std::size_t>(L.footVar(i, fv::kApexPos + d))] = apex[d];
+    }
+    v[static_cast<std::size_t>(L.footVar(i, fv::kApexVelXY))] = va.x();
+    v[static_cast<std::size_t>(L.footVar(i, fv::kApexVelXY + 1))] = va.y();
+  }
+  projectOntoInitialState(problem, &v);
+  return v;
+}
+
+std::unique_ptr<TrajectoryInitializer> makeInitializer(const InitializerConfig& config) {
+  if (config.type == "heuristic") return std::make_unique<HeuristicInitializer>();
+  if (config.type == "lmtr") {
+    if (config.lmtr_model.empty()) throw std::invalid_argument("initializer 'lmtr' needs a model file (lmtr_model)");
+    return LmtrInitializer::fromFile(config.lmtr_model, config.lmtr_kind);
+  }
+  throw std::invalid_argument("unknown initializer '" + config.type + "' (expected 'heuristic' or 'lmtr')");
+}
+
+}  // namespace stride::lmtr

@@ -1,0 +1,71 @@
+// stride_lmtr_gen: LMTR expert data. Samples stationary-horizon tasks, solves each as a chain of
+// expert segments (naive guess, high iteration cap), and writes the converged segments as
+// receding-horizon pairs {x, tau} into a sharded dataset (core/lmtr/README.md).
+//
+//   stride_lmtr_gen --kind flat|terrain --out DIR --tasks N [--seed S] [--segments K]
+//                   [--max-iter N] [--jobs J | --shard i --of N | --finalize --of N] [--quiet]
+
+#include <stride/lmtr_tools/expert.hpp>
+#include <stride/lmtr_tools/shard_pool.hpp>
+#include <stride/planner/robot_model.hpp>
+#include <stride/robot/robot_description.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+using namespace stride;
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  lmtr_tools::ShardOptions shard;
+  lmtr_tools::ExpertOptions o;
+  std::vector<std::string> tool_args;
+  try {
+    shard = lmtr_tools::parseShardOptions(&args);
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      const std::string& a = args[i];
+      if (i + 1 >= args.size()) throw std::invalid_argument("unknown option or missing value: '" + a + "'");
+      const std::string v = args[++i];
+      if (a == "--kind") o.kind = lmtr::parseTaskKind(v);
+      else if (a == "--seed") o.seed = std::stoull(v);
+      else if (a == "--segments") o.segments = std::stoi(v);
+      else if (a == "--max-iter") o.max_iterations = std::stoi(v);
+      else throw std::invalid_argument("unknown option '" + a + "'");
+      tool_args.push_back(a);
+      tool_args.push_back(v);
+    }
+    if (o.segments < 1 || o.max_iterations < 1) throw std::invalid_argument("--segments and --max-iter must be >= 1");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stride_lmtr_gen: %s\nusage: stride_lmtr_gen --kind flat|terrain --out DIR --tasks N "
+                         "[--seed S] [--segments K] [--max-iter N] [--jobs J | --shard i --of N | --finalize --of N]\n",
+                 e.what());
+    return 2;
+  }
+  const planner::PlannerModel model =
+      planner::makePlannerModel(robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath()));
+  const planner::PlannerParams params;
+  lmtr::DatasetSpec spec;
+  spec.kind = lmtr::taskKindName(o.kind);
+  spec.meta_fields = lmtr_tools::expertMetaFields();
+  spec.x_fields = lmtr::xFieldNames(o.kind);
+  spec.tau_fields = lmtr::tauFieldNames();
+  char gen[512];
+  std::snprintf(gen, sizeof(gen),
+                "{\"tool\":\"stride_lmtr_gen\",\"kind\":\"%s\",\"seed\":%llu,\"tasks\":%lld,\"segments\":%d,"
+                "\"replan_period\":%g,\"gamma_lead\":%g,\"max_iterations\":%d,\"lateral_max\":%g,\"yaw_max_deg\":%g,"
+                "\"speed\":[%g,%g],\"horizon\":%g}",
+                spec.kind.c_str(), static_cast<unsigned long long>(o.seed), static_cast<long long>(shard.num_tasks),
+                o.segments, o.replan_period, o.gamma_lead, o.max_iterations, o.lateral_max, o.yaw_max_deg, o.speed_min,
+                o.speed_max, lmtr::kSegmentHorizon);
+  spec.generator_json = gen;
+  const auto task = [&](std::int64_t index, std::vector<double>* records) {
+    const lmtr_tools::ShTask sh = lmtr_tools::sampleShTask(o, index);
+    const auto segments = lmtr_tools::solveExpert(model, params, sh, o);
+    lmtr_tools::appendRecords(sh, segments, o.kind, records);
+    return !segments.empty();
+  };
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  return lmtr_tools::runSharded("stride_lmtr_gen", self, tool_args, shard, spec, task);
+}

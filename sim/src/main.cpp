@@ -14,6 +14,9 @@
 #include "renderer.hpp"
 #include "simulator.hpp"
 
+#include <stride/sim/depth_sensor.hpp>
+#include <stride_lcm/depth_points_t.hpp>
+
 #include <lcm/lcm-cpp.hpp>
 #include <mujoco/mujoco.h>
 #include <nlohmann/json.hpp>
@@ -63,6 +66,7 @@ struct Args {
   double render_every_s = 0.1;
   int render_width = 640, render_height = 480;
   bool stop_on_fall = false;
+  bool depth = true;
 };
 
 const char* kUsage =
@@ -82,7 +86,8 @@ const char* kUsage =
     "  --render-dir DIR            write PNG frames there (headless EGL, surfaceless Mesa)\n"
     "  --render-every S            sim seconds between frames (default 0.1)\n"
     "  --render-size WxH           frame size (default 640x480, at most 1280x720)\n"
-    "  --stop-on-fall              end the run when the robot falls\n";
+    "  --stop-on-fall              end the run when the robot falls\n"
+    "  --no-depth                  do not publish the 6 Hz depth frames (STRIDE_DEPTH_FRONT/REAR)\n";
 
 [[noreturn]] void usageError(const std::string& msg) {
   std::cerr << "stride_sim: " << msg << "\n" << kUsage;
@@ -154,6 +159,8 @@ Args parseArgs(int argc, char** argv) {
       a.render_height = h;
     } else if (opt == "--stop-on-fall") {
       a.stop_on_fall = true;
+    } else if (opt == "--no-depth") {
+      a.depth = false;
     } else {
       usageError("unknown option '" + opt + "'");
     }
@@ -206,6 +213,65 @@ class TrajectoryWriter {
 
  private:
   std::ofstream out_;
+};
+
+// The two depth cameras at 6 Hz of sim time: the front one captures at tick n when floor(6 n / 400)
+// steps (integer arithmetic: the same ticks on every run), the rear one a tick later; frames are
+// stamped with the sim time of their tick.
+class DepthPublisher {
+ public:
+  DepthPublisher(std::uint64_t seed, bool noisy) {
+    for (auto config : {stride::sim::frontDepthSensor(), stride::sim::rearDepthSensor()}) {
+      if (!noisy) {
+        config.noise_per_m2 = 0.0;
+        config.dropout_probability = 0.0;
+      }
+      rate_hz_ = config.rate_hz;
+      sensors_.emplace_back(config, seed * 2654435761ull + sensors_.size() + 1);
+    }
+    msg_.resize(sensors_.size());
+    seq_.assign(sensors_.size(), 0);
+  }
+
+  int publishIfDue(lcm::LCM& lcm, const Simulator& sim) {
+    const std::int64_t n = sim.seq();
+    const auto per_s = static_cast<std::int64_t>(std::llround(1.0 / sim.period()));
+    const auto rate = static_cast<std::int64_t>(std::llround(rate_hz_));
+    int published = 0;
+    for (size_t k = 0; k < sensors_.size(); ++k) {
+      // Camera k runs k ticks behind the first, so one tick never carries two captures.
+      const std::int64_t nk = n - static_cast<std::int64_t>(k);
+      if (nk < 0 || (nk != 0 && (nk * rate) / per_s == ((nk - 1) * rate) / per_s)) continue;
+      ++published;
+      sensors_[k].capture(sim.model().model(), const_cast<mjData*>(sim.data()), sim.model().index(), &frame_);
+      stride_lcm::depth_points_t& m = msg_[k];
+      m.utime = sim.state().utime;
+      m.seq = seq_[k]++;
+      m.sensor_name = sensors_[k].config().name;
+      const auto& p = frame_.sensor_position;
+      const auto& q = frame_.sensor_orientation;
+      m.sensor_pos[0] = p.x();
+      m.sensor_pos[1] = p.y();
+      m.sensor_pos[2] = p.z();
+      m.sensor_quat[0] = q.w();
+      m.sensor_quat[1] = q.x();
+      m.sensor_quat[2] = q.y();
+      m.sensor_quat[3] = q.z();
+      m.n_points = static_cast<std::int32_t>(frame_.points.size());
+      m.points.resize(frame_.points.size());
+      for (size_t i = 0; i < frame_.points.size(); ++i)
+        m.points[i] = {frame_.points[i].x(), frame_.points[i].y(), frame_.points[i].z()};
+      lcm.publish(k == 0 ? stride_lcm::channels::kDepthFront : stride_lcm::channels::kDepthRear, &m);
+    }
+    return published;
+  }
+
+ private:
+  std::vector<stride::sim::DepthSensor> sensors_;
+  std::vector<stride_lcm::depth_points_t> msg_;
+  std::vector<std::int64_t> seq_;
+  stride::sim::DepthFrame frame_;
+  double rate_hz_ = 6.0;
 };
 
 std::string hex64(std::uint64_t v) {
@@ -295,7 +361,14 @@ int main(int argc, char** argv) {
     std::string stop_reason = "duration";
     bool had_fresh = false;
 
+    std::unique_ptr<DepthPublisher> depth;
+    if (args.depth)
+      depth = std::make_unique<DepthPublisher>(args.seed ? *args.seed : scenario.noise.seed,
+                                               args.noise && scenario.noise.enabled);
+    std::int64_t depth_frames = 0;
+    // Depth of tick n goes out before state n: a runtime that fuses on state time has it in time.
     auto publishState = [&]() {
+      if (depth) depth_frames += depth->publishIfDue(lcm, sim);
       lcm.publish(stride_lcm::channels::kState, &sim.state());
       trajectory.add(sim.state());
       renderIfDue();
@@ -403,6 +476,7 @@ int main(int argc, char** argv) {
     j["distance_m"] = std::hypot(st.base_pos[0] - scenario.start.x, st.base_pos[1] - scenario.start.y);
     j["noise"] = args.noise && scenario.noise.enabled;
     j["frames_rendered"] = frames;
+    j["depth_frames"] = depth_frames;  // front + rear
     if (renderer) j["render_backend"] = renderer->backend();
     j["trajectory_digest"] = hex64(sim.digest());
     std::cout << j.dump() << std::endl;

@@ -6,8 +6,11 @@
 //   --stop-at-seq N       stop answering from state seq N on (watchdog tests)
 //   --bad-at-seq N        before answering state N send one command of each invalid kind
 //   --exit-after-s S      wall-time limit (default 60)
+// On exit (SIGTERM or the limit) it prints {"states", "answered", "depth_front", "depth_rear",
+// "depth_points_valid"}: what it received.
 #include <stride/robot/robot_description.hpp>
 #include <stride_lcm/channels.hpp>
+#include <stride_lcm/depth_points_t.hpp>
 #include <stride_lcm/joint_command_t.hpp>
 #include <stride_lcm/robot_state_t.hpp>
 
@@ -31,7 +34,12 @@ struct Peer {
   double kp = 300, kd = 8;
   long long stop_at = -1, bad_at = -1;
   std::int64_t seq = 0;
-  long long answered = 0, states = 0;
+  long long answered = 0, states = 0, depth_front = 0, depth_rear = 0, depth_points_valid = 0;
+
+  void onDepth(const lcm::ReceiveBuffer*, const std::string& channel, const stride_lcm::depth_points_t* d) {
+    ++(channel == stride_lcm::channels::kDepthFront ? depth_front : depth_rear);
+    for (const auto& p : d->points) depth_points_valid += std::isfinite(p[0]) ? 1 : 0;
+  }
 
   stride_lcm::joint_command_t hold(std::int64_t state_seq) {
     stride_lcm::joint_command_t c{};
@@ -114,9 +122,13 @@ int main(int argc, char** argv) {
   }
   peer.lcm = &lcm;
   lcm.subscribe(stride_lcm::channels::kState, &Peer::onState, &peer);
+  lcm.subscribe(stride_lcm::channels::kDepthFront, &Peer::onDepth, &peer);
+  lcm.subscribe(stride_lcm::channels::kDepthRear, &Peer::onDepth, &peer);
   const auto start = std::chrono::steady_clock::now();
   while (!g_stop && std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < exit_after)
     lcm.handleTimeout(20);
-  std::cout << "{\"states\":" << peer.states << ",\"answered\":" << peer.answered << "}" << std::endl;
+  std::cout << "{\"states\":" << peer.states << ",\"answered\":" << peer.answered
+            << ",\"depth_front\":" << peer.depth_front << ",\"depth_rear\":" << peer.depth_rear
+            << ",\"depth_points_valid\":" << peer.depth_points_valid << "}" << std::endl;
   return 0;
 }

@@ -70,6 +70,7 @@ std::string freshUrl() {
 
 struct SimRun {
   nlohmann::json sim;
+  nlohmann::json peer;
   int sim_rc = -1;
 };
 
@@ -84,9 +85,10 @@ SimRun runWithPeer(const std::vector<std::string>& sim_args, const std::vector<s
   sa.insert(sa.end(), sim_args.begin(), sim_args.end());
   const auto [rc, out] = finish(spawn(sa));
   kill(peer.pid, SIGTERM);
-  finish(peer);
+  const auto [peer_rc, peer_out] = finish(peer);
   SimRun r;
   r.sim_rc = rc;
+  if (peer_rc == 0) r.peer = lastJsonLine(peer_out);
   if (rc == 0) r.sim = lastJsonLine(out);
   return r;
 }
@@ -107,6 +109,13 @@ TEST(SimLockstep, StandsHoldsAPushAndRepeatsToTheLastBit) {
   EXPECT_EQ(j["watchdog_trips"], 0);
   EXPECT_EQ(j["pushes_applied"], 1);
   EXPECT_EQ(j["noise"], true);
+  // Depth at 6 Hz of sim time: front at ticks 0, 67, 134, 200, ... 1800 (28 frames), rear one
+  // tick later (27 within 4.5 s).
+  EXPECT_EQ(j["depth_frames"], 28 + 27);
+  EXPECT_EQ(a.peer["depth_front"], 28);
+  EXPECT_EQ(a.peer["depth_rear"], 27);
+  EXPECT_GT(a.peer["depth_points_valid"].get<long long>(), 28 * 2 * 1000);
+  EXPECT_EQ(a.peer["answered"], 1801);
   EXPECT_EQ(j["fell"], false) << j.dump();
   EXPECT_GT(j["final_base"]["z"].get<double>(), 0.4);
   // The 100 N lateral push moved the robot sideways but it stood.

@@ -65,6 +65,7 @@ struct Args {
   std::string render_dir;
   double render_every_s = 0.1;
   int render_width = 640, render_height = 480;
+  double camera_azimuth = 135, camera_elevation = -18, camera_distance = 2.2;
   bool stop_on_fall = false;
   bool depth = true;
 };
@@ -86,6 +87,7 @@ const char* kUsage =
     "  --render-dir DIR            write PNG frames there (headless EGL, surfaceless Mesa)\n"
     "  --render-every S            sim seconds between frames (default 0.1)\n"
     "  --render-size WxH           frame size (default 640x480, at most 1280x720)\n"
+    "  --camera AZ,EL,DIST         tracking camera azimuth and elevation (deg), distance (m); default 135,-18,2.2\n"
     "  --stop-on-fall              end the run when the robot falls\n"
     "  --no-depth                  do not publish the 6 Hz depth frames (STRIDE_DEPTH_FRONT/REAR)\n";
 
@@ -157,6 +159,13 @@ Args parseArgs(int argc, char** argv) {
         usageError("--render-size: '" + v + "' is not WxH within 16x16..1280x720");
       a.render_width = w;
       a.render_height = h;
+    } else if (opt == "--camera") {
+      const std::string v = value();
+      char tail = 0;
+      if (std::sscanf(v.c_str(), "%lf,%lf,%lf%c", &a.camera_azimuth, &a.camera_elevation, &a.camera_distance, &tail) !=
+              3 ||
+          !(a.camera_distance > 0.1 && a.camera_distance < 100) || std::abs(a.camera_elevation) > 90)
+        usageError("--camera: '" + v + "' is not AZ,EL,DIST (deg, deg within +-90, m)");
     } else if (opt == "--stop-on-fall") {
       a.stop_on_fall = true;
     } else if (opt == "--no-depth") {
@@ -340,7 +349,8 @@ int main(int argc, char** argv) {
     if (!args.render_dir.empty()) {
       std::filesystem::create_directories(args.render_dir);
       renderer = std::make_unique<stride::sim::Renderer>(sim.model().model(), args.render_width, args.render_height,
-                                                         sim.model().index().base_body);
+                                                         sim.model().index().base_body, args.camera_azimuth,
+                                                         args.camera_elevation, args.camera_distance);
       render_ticks = std::max<std::int64_t>(1, std::llround(args.render_every_s / sim.period()));
     }
     auto renderIfDue = [&]() {

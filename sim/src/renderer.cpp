@@ -73,7 +73,9 @@ struct Renderer::Impl {
   }
 };
 
-Renderer::Renderer(const mjModel* model, int width, int height, int track_body) : impl_(std::make_unique<Impl>()) {
+Renderer::Renderer(const mjModel* model, int width, int height, int track_body, double azimuth_deg,
+                   double elevation_deg, double distance_m)
+    : impl_(std::make_unique<Impl>()) {
   Impl& r = *impl_;
   r.m = model;
   r.width = width;
@@ -91,9 +93,9 @@ Renderer::Renderer(const mjModel* model, int width, int height, int track_body) 
   mjv_defaultCamera(&r.camera);
   r.camera.type = mjCAMERA_TRACKING;
   r.camera.trackbodyid = track_body;
-  r.camera.distance = 2.2;
-  r.camera.azimuth = 135;
-  r.camera.elevation = -18;
+  r.camera.distance = distance_m;
+  r.camera.azimuth = azimuth_deg;
+  r.camera.elevation = elevation_deg;
   mjv_defaultOption(&r.option);
   r.rgb.resize(static_cast<size_t>(width) * height * 3);
 }

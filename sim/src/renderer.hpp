@@ -14,7 +14,8 @@ namespace stride::sim {
 class Renderer {
  public:
   // Throws std::runtime_error when no GL context can be made (the message says which backends failed).
-  Renderer(const mjModel_* model, int width, int height, int track_body);
+  Renderer(const mjModel_* model, int width, int height, int track_body, double azimuth_deg = 135.0,
+           double elevation_deg = -18.0, double distance_m = 2.2);
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;

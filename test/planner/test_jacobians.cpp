@@ -160,3 +160,67 @@ TEST(PlannerJacobian, IpoptDerivativeCheckerFindsNoError) {
   EXPECT_NE(ss.str().find("No errors detected by derivative checker"), std::string::npos)
       << ss.str().substr(0, 4000);
 }
+
+namespace {
+// Gradient of the Lagrangian sigma f + lambda^T g from the analytic first derivatives.
+std::vector<double> lagrangianGradient(const TrajectoryProblem& p, const std::vector<double>& x, double sigma,
+                                       const std::vector<double>& lambda) {
+  std::vector<double> grad(x.size()), vals(p.jacobianNonZeros());
+  p.costGradient(x.data(), grad.data());
+  for (auto& v : grad) v *= sigma;
+  p.jacobianValues(x.data(), vals.data());
+  for (size_t k = 0; k < vals.size(); ++k) grad[p.jacobianCols()[k]] += lambda[p.jacobianRows()[k]] * vals[k];
+  return grad;
+}
+}  // namespace
+
+TEST(PlannerHessian, MatchesFiniteDifferencesOfTheLagrangianGradient) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (const auto& name : test::caseNames()) {
+    const auto tf = test::loadCase(name);
+    TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+    const auto x0 = randomPoint(p, rng);
+    std::vector<double> lambda(p.numConstraints());
+    for (auto& l : lambda) l = n01(rng);
+    const double sigma = 0.7;
+    std::vector<double> vals(p.hessianNonZeros());
+    p.hessianValues(x0.data(), sigma, lambda.data(), vals.data());
+    std::map<std::pair<int, int>, double> H;
+    for (size_t k = 0; k < vals.size(); ++k) {
+      const int r = p.hessianRows()[k], c = p.hessianCols()[k];
+      ASSERT_GE(r, c) << "upper-triangle entry";
+      H[{r, c}] += vals[k];
+    }
+    const bool planar = name.find("box") == std::string::npos;
+    double worst = 0.0, outside = 0.0;
+    std::string where;
+    auto x = x0;
+    for (size_t j = 0; j < x0.size(); ++j) {
+      const double h = 1e-6 * std::max(1.0, std::abs(x0[j]));
+      x[j] = x0[j] + h;
+      const auto gp = lagrangianGradient(p, x, sigma, lambda);
+      x[j] = x0[j] - h;
+      const auto gm = lagrangianGradient(p, x, sigma, lambda);
+      x[j] = x0[j];
+      for (size_t i = j; i < x0.size(); ++i) {
+        const double fd = (gp[i] - gm[i]) / (2 * h);
+        auto it = H.find({static_cast<int>(i), static_cast<int>(j)});
+        if (it == H.end()) {
+          outside = std::max(outside, std::abs(fd));
+          continue;
+        }
+        const double rel = std::abs(it->second - fd) / std::max(1.0, std::abs(fd));
+        if (rel > worst) {
+          worst = rel;
+          where = p.layout()->variableName(static_cast<int>(i)) + " x " + p.layout()->variableName(static_cast<int>(j)) +
+                  ": analytic " + std::to_string(it->second) + " fd " + std::to_string(fd);
+        }
+      }
+    }
+    // On planar terrain the Hessian is exact; on the box the friction rows' normal curvature is
+    // left out (documented), so only a looser bound holds there.
+    EXPECT_LE(worst, planar ? 1e-5 : 1e-2) << name << ": " << where;
+    EXPECT_LE(outside, planar ? 1e-5 : 1e-2) << name << ": curvature outside the Hessian pattern";
+  }
+}

@@ -2,7 +2,8 @@
 // PNG plot (base, feet, forces, contact schedule).
 //
 //   stride_plan TASK.yaml [--out PLAN.json] [--png PLAN.png] [--max-iter N] [--print-level N]
-//               [--no-plot] [--report-rows]
+//               [--no-plot] [--report-rows] [--lbfgs|--exact-hessian] [--param name=value]...
+//               [--ipopt name=value]...
 #include <stride/init/naive_guess.hpp>
 #include <stride/planner/robot_model.hpp>
 #include <stride/planner/solver.hpp>
@@ -26,7 +27,7 @@ json vec(const planner::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 int usage(const char* msg) {
   std::cerr << "stride_plan: " << msg << "\n"
             << "usage: stride_plan TASK.yaml [--out PLAN.json] [--png PLAN.png] [--max-iter N] [--print-level N]"
-               " [--no-plot] [--report-rows]\n";
+               " [--no-plot] [--report-rows] [--lbfgs|--exact-hessian] [--param name=value]... [--ipopt name=value]...\n";
   return 2;
 }
 
@@ -35,7 +36,9 @@ int usage(const char* msg) {
 int main(int argc, char** argv) {
   std::string task_path, out_path, png_path;
   int max_iter = -1, print_level = 0;
-  bool plot = true, report_rows = false;
+  bool plot = true, report_rows = false, exact_hessian = false;
+  planner::PlannerParams params;
+  std::vector<std::pair<std::string, std::string>> ipopt_options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -48,7 +51,21 @@ int main(int argc, char** argv) {
       else if (a == "--max-iter") max_iter = std::stoi(next());
       else if (a == "--print-level") print_level = std::stoi(next());
       else if (a == "--no-plot") plot = false;
+      else if (a == "--lbfgs") exact_hessian = false;
+      else if (a == "--exact-hessian") exact_hessian = true;
+      else if (a == "--param") {
+        const std::string kv = next();
+        const auto eq = kv.find('=');
+        if (eq == std::string::npos) return usage("--param needs name=value");
+        tools::setPlannerParam(params, kv.substr(0, eq), std::stod(kv.substr(eq + 1)));
+      }
       else if (a == "--report-rows") report_rows = true;
+      else if (a == "--ipopt") {
+        const std::string kv = next();
+        const auto eq = kv.find('=');
+        if (eq == std::string::npos) return usage("--ipopt needs name=value");
+        ipopt_options.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+      }
       else if (!a.empty() && a[0] == '-') return usage(("unknown option " + a).c_str());
       else if (task_path.empty()) task_path = a;
       else return usage("more than one task file");
@@ -63,11 +80,13 @@ int main(int argc, char** argv) {
     const tools::TaskFile tf = tools::loadTaskFile(task_path, model);
     if (out_path.empty()) out_path = tf.name + ".plan.json";
     if (png_path.empty()) png_path = tf.name + ".plan.png";
-    planner::TrajectoryProblem problem(model, planner::PlannerParams{}, tf.task);
+    planner::TrajectoryProblem problem(model, params, tf.task);
     const std::vector<double> guess = init::naiveGuess(problem);
     planner::SolverOptions opt;
     opt.max_iterations = max_iter >= 0 ? max_iter : tf.max_iterations;
     opt.print_level = print_level;
+    opt.ipopt_options = ipopt_options;
+    opt.exact_hessian = exact_hessian;
     const planner::SolveResult r = planner::solve(problem, guess, opt);
     if (report_rows) {
       std::vector<double> g(problem.numConstraints()), lo(g.size()), hi(g.size());
@@ -86,7 +105,7 @@ int main(int argc, char** argv) {
         }
       }
     }
-    const planner::PhysicsReport phys = planner::checkPhysics(r.solution, planner::PlannerParams{}.dt_dynamics / 10);
+    const planner::PhysicsReport phys = planner::checkPhysics(r.solution, params.dt_dynamics / 10);
 
     json j;
     j["name"] = tf.name;
@@ -94,6 +113,7 @@ int main(int argc, char** argv) {
     j["converged"] = r.stats.converged;
     j["iterations"] = r.stats.iterations;
     j["solve_ms"] = r.stats.solve_ms;
+    j["solve_cpu_ms"] = r.stats.solve_cpu_ms;
     j["final_cost"] = r.stats.final_cost;
     j["final_inf_pr"] = r.stats.final_inf_pr;
     j["worst_constraint_group"] = r.stats.worst_group;

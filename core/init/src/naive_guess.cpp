@@ -64,26 +64,15 @@ std::vector<double> naiveGuess(const TrajectoryProblem& problem) {
     }
   }
 
-  // Periodic gait timing (Sec. III-B): stance + swing = (1 - c) T, d = stance / cycle.
-  const double cycle = (1.0 - task.gait.cycle_factor) * T;
-  const double swing = (1.0 - task.gait.duty_factor) * cycle;
+  // Periodic gait timing (Sec. III-B), as the problem derived it from the task's gait.
   std::array<double, kNumFeet> t_lo{}, t_td{};
   for (int i = 0; i < kNumFeet; ++i) {
     const FootLayout& f = L.feet[i];
     double* b = x.data() + f.offset;
-    const double window = T - f.t_start;
-    double lift = task.gait.offsets[i] * T;
-    if (f.starts_in_swing) lift = std::max(lift, f.t_start + prm.min_stance);
-    const int c1 = f.offset + foot_var::kStance1Duration, c2 = f.offset + foot_var::kSwingDuration;
-    double st1 = std::clamp(lift - f.t_start, lo[c1], hi[c1]);
-    double sw = std::clamp(swing, lo[c2], hi[c2]);
-    const double room = window - prm.min_stance;
-    if (st1 + sw > room) sw = std::max(lo[c2], room - st1);
-    if (st1 + sw > room) st1 = std::max(lo[c1], room - sw);
-    b[foot_var::kStance1Duration] = st1;
-    b[foot_var::kSwingDuration] = sw;
-    t_lo[i] = f.t_start + st1;
-    t_td[i] = t_lo[i] + sw;
+    b[foot_var::kStance1Duration] = f.nominal_stance1;
+    b[foot_var::kSwingDuration] = f.nominal_swing;
+    t_lo[i] = f.t_start + f.nominal_stance1;
+    t_td[i] = t_lo[i] + f.nominal_swing;
   }
 
   auto inContact = [&](int i, double t) {

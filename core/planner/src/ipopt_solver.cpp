@@ -7,6 +7,7 @@
 #include <IpTNLP.hpp>
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdlib>
 #include <stdexcept>
@@ -18,6 +19,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using Ipopt::Index;
 using Ipopt::Number;
+
+double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -35,7 +42,7 @@ class Tnlp final : public Ipopt::TNLP {
     n = problem_.numVariables();
     m = problem_.numConstraints();
     nnz_jac_g = problem_.jacobianNonZeros();
-    nnz_h_lag = 0;
+    nnz_h_lag = options_.exact_hessian ? problem_.hessianNonZeros() : 0;
     style = C_STYLE;
     return true;
   }
@@ -114,6 +121,21 @@ class Tnlp final : public Ipopt::TNLP {
     stats_->final_cost = obj_value;
     final_status_ = status;
   }
+  bool eval_h(Index, const Number* x, bool, Number obj_factor, Index, const Number* lambda, bool, Index nele,
+              Index* iRow, Index* jCol, Number* values) override {
+    if (!options_.exact_hessian) return false;
+    if (values == nullptr) {
+      const auto& r = problem_.hessianRows();
+      const auto& c = problem_.hessianCols();
+      for (Index k = 0; k < nele; ++k) {
+        iRow[k] = r[static_cast<size_t>(k)];
+        jCol[k] = c[static_cast<size_t>(k)];
+      }
+    } else {
+      problem_.hessianValues(x, obj_factor, lambda, values);
+    }
+    return true;
+  }
   Ipopt::SolverReturn final_status_ = Ipopt::UNASSIGNED;
 
  private:
@@ -183,7 +205,7 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
   opt.SetStringValue("print_timing_statistics", "no");
   opt.SetStringValue("sb", "yes");  // no banner
   opt.SetStringValue("linear_solver", "mumps");
-  opt.SetStringValue("hessian_approximation", "limited-memory");
+  opt.SetStringValue("hessian_approximation", options.exact_hessian ? "exact" : "limited-memory");
   opt.SetIntegerValue("limited_memory_max_history", options.limited_memory_max_history);
   opt.SetIntegerValue("max_iter", options.max_iterations);
   opt.SetNumericValue("tol", options.tolerance);
@@ -213,7 +235,9 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
   Ipopt::SmartPtr<Tnlp> nlp = new Tnlp(problem, x0, options, provider, duals, &result.stats, &result.point);
   const auto t1 = Clock::now();
   nlp->t_start = t1;
+  const double cpu0 = threadCpuMs();
   st = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(Ipopt::GetRawPtr(nlp)));
+  result.stats.solve_cpu_ms = threadCpuMs() - cpu0;
   result.stats.solve_ms = msSince(t1);
   result.stats.total_ms = msSince(t0);
   result.stats.ipopt_status = static_cast<int>(st);

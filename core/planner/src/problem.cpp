@@ -59,6 +59,40 @@ void angularMomentumRateJacobian(const Vec3& th, const Vec3& thd, const Vec3& th
   }
 }
 
+// Value, gradient (exact, forward-mode dual numbers) and Hessian (central differences of that
+// exact gradient, ~1e-8 relative) of a scalar function of N inputs. `fun` must return the plain
+// scalar type: an AutoDiffScalar expression would refer to the lambda's dead locals.
+template <int N, typename F>
+void hessianOf(const F& fun, const Eigen::Matrix<double, N, 1>& z, double* value, Eigen::Matrix<double, N, 1>* grad,
+               Eigen::Matrix<double, N, N>* hess) {
+  using AD = Eigen::AutoDiffScalar<Eigen::Matrix<double, N, 1>>;
+  auto gradientAt = [&](const Eigen::Matrix<double, N, 1>& p, double* v) {
+    Eigen::Matrix<AD, N, 1> q;
+    for (int k = 0; k < N; ++k) q[k] = AD(p[k], N, k);
+    const AD r = fun(q);
+    if (v) *v = r.value();
+    return Eigen::Matrix<double, N, 1>(r.derivatives());
+  };
+  *grad = gradientAt(z, value);
+  for (int k = 0; k < N; ++k) {
+    const double h = 1e-6 * std::max(1.0, std::abs(z[k]));
+    Eigen::Matrix<double, N, 1> zp = z, zm = z;
+    zp[k] += h;
+    zm[k] -= h;
+    hess->col(k) = (gradientAt(zp, nullptr) - gradientAt(zm, nullptr)) / (2.0 * h);
+  }
+  *hess = 0.5 * (*hess + hess->transpose()).eval();
+}
+
+// w . (R(theta)^T d) for z = (theta, d): its Hessian is the curvature part of the superquadric's.
+template <typename T>
+T rotatedDot(const Eigen::Matrix<T, 6, 1>& z, const Vec3& w) {
+  const euler::V3<T> th = z.template head<3>();
+  const euler::V3<T> d = z.template tail<3>();
+  const euler::V3<T> u = euler::rotation<T>(th).transpose() * d;
+  return T(w[0]) * u[0] + T(w[1]) * u[1] + T(w[2]) * u[2];
+}
+
 // Counts, records or fills Jacobian entries in one fixed order: the same code path gives the
 // pattern and the values, so they cannot disagree, and filling needs no search.
 struct JacWriter {
@@ -245,12 +279,14 @@ struct TrajectoryProblem::Impl {
     int poly;
     double s;
     std::array<bool, kNumFeet> active;
+    std::array<std::vector<int>, kNumFeet> force_cols, all_cols;  // local parameters that can move its rows
   };
   struct RomSample {
     int foot;
     double t;
     int poly;
     double s;
+    std::vector<int> cols;
   };
   std::vector<DynSample> dyn;
   std::vector<RomSample> rom;
@@ -266,6 +302,12 @@ struct TrajectoryProblem::Impl {
   double mu_pyr = 0.0;
   mutable std::array<PhaseSpline::Eval, kNumFeet> motion_eval, force_eval;
   mutable std::vector<double> g_scratch;
+  // Dense Hessian accumulators (full symmetric storage), read through hess_src in pattern order.
+  mutable Eigen::MatrixXd Hbb;                       // base x base
+  mutable std::array<Eigen::MatrixXd, kNumFeet> Hff;  // foot block x foot block
+  mutable std::array<Eigen::MatrixXd, kNumFeet> Hfb;  // foot block x base
+  std::vector<const double*> hess_src;
+  void hessAll(const double* x, double sigma, const double* lambda) const;
 
   void evalAll(const double* x, double* g, JacWriter* w) const;
   void setTarget(const InitialStateTarget& t) {
@@ -461,19 +503,90 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
       I.x_lo[L->baseVar(k, base_var::kEuler + d)] = -params.max_pitch_roll;
       I.x_hi[L->baseVar(k, base_var::kEuler + d)] = params.max_pitch_roll;
     }
+  const double cycle = (1.0 - task.gait.cycle_factor) * L->horizon;
+  const double nominal_swing = (1.0 - task.gait.duty_factor) * cycle;
   for (int i = 0; i < kNumFeet; ++i) {
-    const FootLayout& f = L->feet[i];
+    FootLayout& f = L->feet[i];
     const double elapsed = f.starts_in_swing ? 0.0 : task.feet[i].time_in_phase;
-    I.x_lo[f.offset + foot_var::kStance1Duration] =
-        std::max(params.min_stance, f.starts_in_swing ? params.min_stance : elapsed + params.lift_off_margin);
-    I.x_hi[f.offset + foot_var::kStance1Duration] =
-        std::max(I.x_lo[f.offset + foot_var::kStance1Duration],
-                 std::min(params.max_stance, (L->horizon - f.t_start) - params.min_swing - params.min_stance));
-    I.x_lo[f.offset + foot_var::kSwingDuration] = params.min_swing;
-    I.x_hi[f.offset + foot_var::kSwingDuration] = params.max_swing;
+    const double window = L->horizon - f.t_start, room = window - params.min_stance;
+    const double abs_lo1 = f.starts_in_swing ? params.min_stance : std::max(params.min_stance, elapsed + params.lift_off_margin);
+    const double abs_hi1 = std::min(params.max_stance, room - params.min_swing);
+    if (abs_lo1 + params.min_swing > room)
+      throw std::invalid_argument(std::string("Task: no room for stance-swing-stance of foot ") + kFootNames[i]);
+    // Nominal timing: lift off at offsets[i] * horizon (after the landing of a fixed swing).
+    double lift = task.gait.offsets[i] * L->horizon;
+    if (f.starts_in_swing) lift = std::max(lift, f.t_start + params.min_stance);
+    double st1 = std::clamp(lift - f.t_start, abs_lo1, std::max(abs_lo1, abs_hi1));
+    double sw = std::clamp(nominal_swing, params.min_swing, params.max_swing);
+    if (st1 + sw > room) sw = std::max(params.min_swing, room - st1);
+    if (st1 + sw > room) st1 = std::max(abs_lo1, room - sw);
+    f.nominal_stance1 = st1;
+    f.nominal_swing = sw;
+    const double w = params.duration_window;
+    double lo1 = std::max(abs_lo1, st1 - w), hi1 = std::max(lo1, std::min(abs_hi1, st1 + w));
+    double lo2 = std::max(params.min_swing, sw - w), hi2 = std::max(lo2, std::min(params.max_swing, sw + w));
+    // Every point of the box keeps the second stance >= min_stance, so no evaluation inside the
+    // bounds ever meets a phase of negative length.
+    if (hi1 + hi2 > room) hi1 = std::max(st1, room - hi2);
+    if (hi1 + hi2 > room) hi2 = std::max(sw, room - hi1);
+    const int c1 = f.offset + foot_var::kStance1Duration, c2 = f.offset + foot_var::kSwingDuration;
+    I.x_lo[c1] = lo1;
+    I.x_hi[c1] = hi1;
+    I.x_lo[c2] = lo2;
+    I.x_hi[c2] = hi2;
     I.x_lo[f.offset + foot_var::kTouchdownVz] = -params.max_touchdown_speed;
     I.x_hi[f.offset + foot_var::kTouchdownVz] = 0.0;
   }
+
+  // Which local parameters can move each time-sampled row: the polynomials that may contain t
+  // for some durations inside the bounds (phase starts and ends are linear in the durations, so
+  // their extremes are at the corners of the duration box).
+  auto reachable = [&](int i, const PhaseSpline& sp, double t) {
+    const FootLayout& f = L->feet[i];
+    const double lo1 = I.x_lo[f.offset + foot_var::kStance1Duration], hi1 = I.x_hi[f.offset + foot_var::kStance1Duration];
+    const double lo2 = I.x_lo[f.offset + foot_var::kSwingDuration], hi2 = I.x_hi[f.offset + foot_var::kSwingDuration];
+    std::vector<char> use(f.size, 0);
+    use[foot_var::kStance1Duration] = use[foot_var::kSwingDuration] = 1;
+    const double W = L->horizon - f.t_start;
+    for (int j = 0; j < sp.numPhases(); ++j) {
+      const int n = static_cast<int>(sp.phase(j).polys.size());
+      for (int k = 0; k < n; ++k) {
+        double smin = kInf, emax = -kInf;
+        for (double T1 : {lo1, hi1})
+          for (double T2 : {lo2, hi2}) {
+            const double start = f.t_start + (j >= 1 ? T1 : 0.0) + (j >= 2 ? T2 : 0.0);
+            const double dur = j == 0 ? T1 : (j == 1 ? T2 : W - T1 - T2);
+            smin = std::min(smin, start + k * dur / n);
+            emax = std::max(emax, start + (k + 1) * dur / n);
+          }
+        if (t < smin - 1e-9 || t > emax + 1e-9) continue;
+        for (int node : sp.phase(j).polys[static_cast<size_t>(k)]) {
+          const SplineNode& node_ref = sp.node(node);
+          for (int d = 0; d < 3; ++d) {
+            if (node_ref.value_param[d] >= 0) use[node_ref.value_param[d]] = 1;
+            if (node_ref.deriv_param[d] >= 0) use[node_ref.deriv_param[d]] = 1;
+          }
+        }
+      }
+    }
+    return use;
+  };
+  auto toList = [](const std::vector<char>& use) {
+    std::vector<int> l;
+    for (size_t k = 0; k < use.size(); ++k)
+      if (use[k]) l.push_back(static_cast<int>(k));
+    return l;
+  };
+  for (auto& smp : I.dyn)
+    for (int i = 0; i < kNumFeet; ++i) {
+      if (!smp.active[i]) continue;
+      const auto uf = reachable(i, L->feet[i].force, smp.t);
+      auto ua = reachable(i, L->feet[i].motion, smp.t);
+      for (size_t k = 0; k < ua.size(); ++k) ua[k] = static_cast<char>(ua[k] | uf[k]);
+      smp.force_cols[i] = toList(uf);
+      smp.all_cols[i] = toList(ua);
+    }
+  for (auto& smp : I.rom) smp.cols = toList(reachable(smp.foot, L->feet[smp.foot].motion, smp.t));
 
   // Jacobian pattern, recorded once at a representative point (the pattern never depends on x).
   std::vector<double> x0(L->num_variables, 0.0);
@@ -489,6 +602,50 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
   st.rows = jac_rows_.data();
   st.cols = jac_cols_.data();
   I.evalAll(x0.data(), I.g_scratch.data(), &st);
+
+  // Hessian pattern (lower triangle, global row >= col).
+  const int NB = L->num_base_nodes * base_var::kStride;
+  I.Hbb.setZero(NB, NB);
+  for (int i = 0; i < kNumFeet; ++i) {
+    I.Hff[i].setZero(L->feet[i].size, L->feet[i].size);
+    I.Hfb[i].setZero(L->feet[i].size, NB);
+  }
+  auto addEntry = [&](int r, int c, const double* src) {
+    hess_rows_.push_back(r);
+    hess_cols_.push_back(c);
+    I.hess_src.push_back(src);
+  };
+  for (int r = 0; r < NB; ++r)
+    for (int c = 0; c <= r; ++c)
+      if (r / base_var::kStride - c / base_var::kStride <= 1) addEntry(r, c, &I.Hbb(r, c));
+  for (int i = 0; i < kNumFeet; ++i) {
+    const FootLayout& f = L->feet[i];
+    std::vector<char> use(static_cast<size_t>(f.size) * NB, 0);
+    auto mark = [&](const std::vector<int>& locals, int node, int c_begin, int c_end) {
+      for (int l : locals)
+        for (int c = c_begin; c < c_end; ++c) use[static_cast<size_t>(l) * NB + L->baseVar(node, c)] = 1;
+    };
+    for (const auto& smp : I.dyn) {
+      if (!smp.active[i]) continue;
+      for (int e = 0; e < 2; ++e) mark(smp.force_cols[i], smp.poly + e, 0, 6);
+    }
+    for (const auto& smp : I.rom) {
+      if (smp.foot != i) continue;
+      for (int e = 0; e < 2; ++e) mark(smp.cols, smp.poly + e, 0, 12);
+    }
+    for (int a = 0; a < f.size; ++a)
+      for (int c = 0; c < NB; ++c)
+        if (use[static_cast<size_t>(a) * NB + c]) addEntry(f.offset + a, c, &I.Hfb[i](a, c));
+    for (int a = 0; a < f.size; ++a)
+      for (int b = 0; b <= a; ++b)
+        if (b < foot_var::kForces || a == b) addEntry(f.offset + a, f.offset + b, &I.Hff[i](a, b));
+  }
+}
+
+void TrajectoryProblem::hessianValues(const double* x, double obj_factor, const double* lambda, double* values) const {
+  impl_->hessAll(x, obj_factor, lambda);
+  const auto& src = impl_->hess_src;
+  for (size_t k = 0; k < src.size(); ++k) values[k] = *src[k];
 }
 
 void TrajectoryProblem::variableBounds(double* lower, double* upper) const {
@@ -718,7 +875,7 @@ void TrajectoryProblem::Impl::evalAll(const double* x, double* g, JacWriter* w) 
       for (int i = 0; i < kNumFeet; ++i) {
         if (!smp.active[i]) continue;
         const FootLayout& f = Ly.feet[i];
-        for (int l = 0; l < f.size; ++l) w->put(row, f.offset + l, -grav * force_eval[i].dpos(d, l));
+        for (int l : smp.force_cols[i]) w->put(row, f.offset + l, -grav * force_eval[i].dpos(d, l));
       }
     }
     for (int d = 0; d < 3; ++d) {  // angular rows
@@ -744,7 +901,7 @@ void TrajectoryProblem::Impl::evalAll(const double* x, double* g, JacWriter* w) 
         const FootLayout& f = Ly.feet[i];
         const Eigen::Matrix3d Sf = grav * skew(force_eval[i].pos);
         const Eigen::Matrix3d Sp = -grav * skew(motion_eval[i].pos - r);
-        for (int l = 0; l < f.size; ++l) {
+        for (int l : smp.all_cols[i]) {
           const double v = Sf.row(d).dot(motion_eval[i].dpos.col(l)) + Sp.row(d).dot(force_eval[i].dpos.col(l));
           w->put(row, f.offset + l, v);
         }
@@ -795,7 +952,7 @@ void TrajectoryProblem::Impl::evalAll(const double* x, double* g, JacWriter* w) 
         w->put(row, Ly.baseVar(node, cc), v);
       }
     }
-    for (int l = 0; l < foot_var::kForces; ++l) w->put(row, f.offset + l, dc_dp.dot(me.dpos.col(l)));
+    for (int l : smp.cols) w->put(row, f.offset + l, dc_dp.dot(me.dpos.col(l)));
   }
 
   // Stance feet on the terrain: P_z = h(P_xy) + radius.
@@ -904,6 +1061,255 @@ void TrajectoryProblem::Impl::evalAll(const double* x, double* g, JacWriter* w) 
     if (jac) {
       w->put(row, c1, 1.0);
       w->put(row, c2, 1.0);
+    }
+  }
+}
+
+
+// ---------------------------------------------------------------------------------------------
+void TrajectoryProblem::Impl::hessAll(const double* x, double sigma, const double* lam) const {
+  const ProblemLayout& Ly = *L;
+  const PlannerModel& model = Ly.model;
+  const PlannerParams& params = Ly.params;
+  const double grav = model.gravity;
+  Hbb.setZero();
+  for (int i = 0; i < kNumFeet; ++i) {
+    Hff[i].setZero();
+    Hfb[i].setZero();
+  }
+
+  // Cost.
+  for (int k = 0; k < Ly.num_base_nodes; ++k)
+    for (int d = 0; d < 3; ++d) {
+      const int iv = Ly.baseVar(k, base_var::kVel + d), iw = Ly.baseVar(k, base_var::kEulerRate + d);
+      Hbb(iv, iv) += 2.0 * sigma * params.w_base_linear_rate;
+      Hbb(iw, iw) += 2.0 * sigma * params.w_base_angular_rate;
+    }
+  for (int i = 0; i < kNumFeet; ++i) {
+    const FootLayout& f = Ly.feet[i];
+    const int nf = f.stance1_force_nodes + f.stance2_force_nodes;
+    for (int k = 0; k < nf; ++k)
+      for (int d = 0; d < 3; ++d) {
+        const int l = foot_var::kForces + 6 * k + d;
+        Hff[i](l, l) += 2.0 * sigma * params.w_force;
+        Hff[i](l + 3, l + 3) += 2.0 * sigma * params.w_force_rate;
+      }
+    if (params.w_foothold != 0.0)
+      for (int off : {foot_var::kStance1Pos, foot_var::kStance2Pos}) {
+        // Curvature of the foothold cost: central differences of its analytic gradient.
+        const double px = x[f.offset + off], py = x[f.offset + off + 1], h = 1e-6;
+        Eigen::Matrix2d Hc;
+        Hc.col(0) = (Ly.terrain->footholdCostGradient(px + h, py) - Ly.terrain->footholdCostGradient(px - h, py)) / (2 * h);
+        Hc.col(1) = (Ly.terrain->footholdCostGradient(px, py + h) - Ly.terrain->footholdCostGradient(px, py - h)) / (2 * h);
+        Hff[i].block<2, 2>(off, off) += sigma * params.w_foothold * 0.5 * (Hc + Hc.transpose());
+      }
+  }
+
+  // Base-local (24 = nodes k, k+1 x 12 components) helpers.
+  using Mat24 = Eigen::Matrix<double, 24, 24>;
+  auto addBase = [&](int poly, const Mat24& Hl) {
+    const int o = Ly.baseVar(poly, 0);
+    Hbb.block<24, 24>(o, o) += Hl;
+  };
+
+  // SRBD dynamics.
+  for (size_t si = 0; si < dyn.size(); ++si) {
+    const DynSample& smp = dyn[si];
+    const int r0 = row_dyn + 6 * static_cast<int>(si);
+    const Vec3 lam_l(lam[r0], lam[r0 + 1], lam[r0 + 2]), lam_a(lam[r0 + 3], lam[r0 + 4], lam[r0 + 5]);
+    const spline::HermiteBasis b = spline::hermiteBasis(smp.s, params.dt_base_poly);
+    const int n0 = smp.poly, n1 = smp.poly + 1;
+    auto node3 = [&](int node, int comp) { return Eigen::Map<const Vec3>(x + Ly.baseVar(node, comp)); };
+    const Vec3 r = b.pos.apply<Vec3>(node3(n0, base_var::kPos), node3(n0, base_var::kVel), node3(n1, base_var::kPos),
+                                     node3(n1, base_var::kVel));
+    Eigen::Matrix<double, 9, 1> z;
+    z.segment<3>(0) = b.pos.apply<Vec3>(node3(n0, base_var::kEuler), node3(n0, base_var::kEulerRate),
+                                        node3(n1, base_var::kEuler), node3(n1, base_var::kEulerRate));
+    z.segment<3>(3) = b.vel.apply<Vec3>(node3(n0, base_var::kEuler), node3(n0, base_var::kEulerRate),
+                                        node3(n1, base_var::kEuler), node3(n1, base_var::kEulerRate));
+    z.segment<3>(6) = b.acc.apply<Vec3>(node3(n0, base_var::kEuler), node3(n0, base_var::kEulerRate),
+                                        node3(n1, base_var::kEuler), node3(n1, base_var::kEulerRate));
+    // (a) lam_a . K(theta, dtheta, ddtheta) / m.
+    double phi;
+    Eigen::Matrix<double, 9, 1> gphi;
+    Eigen::Matrix<double, 9, 9> Hphi;
+    const Mat3& Ib = model.inertia_base;
+    const double inv_m = 1.0 / model.mass;
+    hessianOf<9>(
+        [&](const auto& q) -> typename std::decay_t<decltype(q)>::Scalar {  // a plain scalar, not an expression
+          using T = typename std::decay_t<decltype(q)>::Scalar;
+          const euler::V3<T> k = angularMomentumRate<T>(q.template segment<3>(0), q.template segment<3>(3),
+                                                        q.template segment<3>(6), Ib);
+          return T(lam_a[0] * inv_m) * k[0] + T(lam_a[1] * inv_m) * k[1] + T(lam_a[2] * inv_m) * k[2];
+        },
+        z, &phi, &gphi, &Hphi);
+    Eigen::Matrix<double, 9, 24> B = Eigen::Matrix<double, 9, 24>::Zero();
+    const double wq[3][2][2] = {{{b.pos.x0, b.pos.v0}, {b.pos.x1, b.pos.v1}},
+                                {{b.vel.x0, b.vel.v0}, {b.vel.x1, b.vel.v1}},
+                                {{b.acc.x0, b.acc.v0}, {b.acc.x1, b.acc.v1}}};
+    for (int q = 0; q < 3; ++q)
+      for (int e = 0; e < 2; ++e)
+        for (int j = 0; j < 3; ++j) {
+          B(3 * q + j, 12 * e + base_var::kEuler + j) = wq[q][e][0];
+          B(3 * q + j, 12 * e + base_var::kEulerRate + j) = wq[q][e][1];
+        }
+    addBase(smp.poly, B.transpose() * Hphi * B);
+    // r(t) w.r.t. base-local components.
+    Eigen::Matrix<double, 3, 24> Jr = Eigen::Matrix<double, 3, 24>::Zero();
+    for (int e = 0; e < 2; ++e)
+      for (int d = 0; d < 3; ++d) {
+        Jr(d, 12 * e + base_var::kPos + d) = wq[0][e][0];
+        Jr(d, 12 * e + base_var::kVel + d) = wq[0][e][1];
+      }
+    const Eigen::Matrix3d C = grav * skew(lam_a);  // -g lam.((p - r) x f) = (p - r)^T C f
+    for (int i = 0; i < kNumFeet; ++i) {
+      if (!smp.active[i]) continue;
+      const FootLayout& f = Ly.feet[i];
+      const double* pb = x + f.offset;
+      PhaseSpline::Eval& me = motion_eval[i];
+      PhaseSpline::Eval& fe = force_eval[i];
+      f.motion.evaluate(pb, smp.t, &me, true);
+      f.force.evaluate(pb, smp.t, &fe, true);
+      const Vec3 a = me.pos - r;
+      const Vec3 w_f = -grav * (lam_l + lam_a.cross(a));
+      const Vec3 w_p = -grav * fe.pos.cross(lam_a);
+      f.force.addWeightedHessian(pb, smp.t, w_f, &Hff[i]);
+      f.motion.addWeightedHessian(pb, smp.t, w_p, &Hff[i]);
+      const Eigen::MatrixXd M = me.dpos.transpose() * C * fe.dpos;  // J_p^T C J_f
+      Hff[i] += M + M.transpose();
+      const Eigen::Matrix<double, Eigen::Dynamic, 3> FC = fe.dpos.transpose() * C.transpose();
+      const int o = Ly.baseVar(smp.poly, 0);
+      Hfb[i].middleCols<24>(o) -= FC * Jr;
+    }
+  }
+
+  // Range of motion.
+  for (size_t si = 0; si < rom.size(); ++si) {
+    const RomSample& smp = rom[si];
+    const double mu = lam[row_rom + static_cast<int>(si)];
+    const FootLayout& f = Ly.feet[smp.foot];
+    const spline::HermiteBasis b = spline::hermiteBasis(smp.s, params.dt_base_poly);
+    const int n0 = smp.poly, n1 = smp.poly + 1;
+    auto node3 = [&](int node, int comp) { return Eigen::Map<const Vec3>(x + Ly.baseVar(node, comp)); };
+    const Vec3 r = b.pos.apply<Vec3>(node3(n0, base_var::kPos), node3(n0, base_var::kVel), node3(n1, base_var::kPos),
+                                     node3(n1, base_var::kVel));
+    const Vec3 th = b.pos.apply<Vec3>(node3(n0, base_var::kEuler), node3(n0, base_var::kEulerRate),
+                                      node3(n1, base_var::kEuler), node3(n1, base_var::kEulerRate));
+    PhaseSpline::Eval& me = motion_eval[smp.foot];
+    f.motion.evaluate(x + f.offset, smp.t, &me, true);
+    // c = sum_k |u_k / A_k|^a_k, u = R^T d - nominal, d = p - r. Hessian in z = (theta, d):
+    // Ju^T diag(c'') Ju + sum_k c'_k Hess(u_k).
+    const Vec3 dvec = me.pos - r;
+    const Mat3 R = euler::rotation<double>(th);
+    const Vec3 u = R.transpose() * dvec - model.nominal_foot[smp.foot];
+    const Superquadric& sq = model.range_of_motion[smp.foot];
+    Vec3 c1, c2;
+    for (int k = 0; k < 3; ++k) {
+      const double a = sq.exponent[k], A = sq.scaling[k], q = std::abs(u[k]) / A;
+      c1[k] = a * std::pow(q, a - 1.0) / A * (u[k] < 0 ? -1.0 : 1.0);
+      c2[k] = a * (a - 1.0) * std::pow(q, a - 2.0) / (A * A);
+    }
+    Eigen::Matrix<double, 3, 6> Ju;
+    for (int j = 0; j < 3; ++j) Ju.col(j) = euler::rotationDerivative(th, j).transpose() * dvec;
+    Ju.rightCols<3>() = R.transpose();
+    Eigen::Matrix<double, 6, 1> z;
+    z << th, dvec;
+    double psi;
+    Eigen::Matrix<double, 6, 1> gpsi;
+    Eigen::Matrix<double, 6, 6> Hpsi;
+    hessianOf<6>([&](const auto& q) -> typename std::decay_t<decltype(q)>::Scalar { return rotatedDot(q, c1); }, z,
+                 &psi, &gpsi, &Hpsi);
+    Eigen::Matrix<double, 6, 6> Hc = Ju.transpose() * c2.asDiagonal() * Ju + Hpsi;
+    Eigen::Matrix<double, 6, 1> gc = Ju.transpose() * c1;
+    Hc *= mu;
+    // z w.r.t. base-local (theta; -r) and foot-local (p).
+    Eigen::Matrix<double, 6, 24> Jb = Eigen::Matrix<double, 6, 24>::Zero();
+    for (int e = 0; e < 2; ++e)
+      for (int d = 0; d < 3; ++d) {
+        const double wx = e == 0 ? b.pos.x0 : b.pos.x1, wv = e == 0 ? b.pos.v0 : b.pos.v1;
+        Jb(d, 12 * e + base_var::kEuler + d) = wx;
+        Jb(d, 12 * e + base_var::kEulerRate + d) = wv;
+        Jb(3 + d, 12 * e + base_var::kPos + d) = -wx;
+        Jb(3 + d, 12 * e + base_var::kVel + d) = -wv;
+      }
+    addBase(smp.poly, Jb.transpose() * Hc * Jb);
+    const Eigen::Matrix<double, 3, Eigen::Dynamic>& Jp = me.dpos;
+    const Eigen::Matrix3d Hdd = Hc.block<3, 3>(3, 3);
+    Hff[smp.foot] += Jp.transpose() * Hdd * Jp;
+    const int o = Ly.baseVar(smp.poly, 0);
+    Hfb[smp.foot].middleCols<24>(o) += Jp.transpose() * Hc.block<3, 6>(3, 0) * Jb;
+    f.motion.addWeightedHessian(x + f.offset, smp.t, Vec3(mu * gc.tail<3>()), &Hff[smp.foot]);
+  }
+
+  // Terrain height of stance footholds and the swing apex: -lambda * Hessian of h.
+  for (int i = 0; i < kNumFeet; ++i) {
+    const FootLayout& f = Ly.feet[i];
+    for (int s = 0; s < 2; ++s) {
+      const int l = s == 0 ? foot_var::kStance1Pos : foot_var::kStance2Pos;
+      const double lv = lam[row_terrain + 2 * i + s];
+      Hff[i].block<2, 2>(l, l) -= lv * Ly.terrain->heightHessian(x[f.offset + l], x[f.offset + l + 1]);
+    }
+    const int la = foot_var::kApexPos;
+    Hff[i].block<2, 2>(la, la) -=
+        lam[row_clear + 3 * i] * Ly.terrain->heightHessian(x[f.offset + la], x[f.offset + la + 1]);
+    // Mid-swing samples.
+    const double* pb = x + f.offset;
+    const double Tp = pb[foot_var::kSwingDuration] / 2.0;
+    const Eigen::Map<const Vec3> P1(pb + foot_var::kStance1Pos), A(pb + foot_var::kApexPos),
+        P2(pb + foot_var::kStance2Pos);
+    const Vec3 vA(pb[foot_var::kApexVelXY], pb[foot_var::kApexVelXY + 1], 0.0);
+    const Vec3 vT(0.0, 0.0, pb[foot_var::kTouchdownVz]);
+    for (int half = 0; half < 2; ++half) {
+      const double lv = lam[row_clear + 3 * i + 1 + half];
+      const Vec3 mid = half == 0 ? Vec3(0.5 * P1 + 0.5 * A - Tp / 8.0 * vA) : Vec3(0.5 * A + 0.5 * P2 + Tp / 8.0 * (vA - vT));
+      const terrain::HeightSample hs = Ly.terrain->sample(mid.x(), mid.y());
+      Eigen::Matrix<double, 2, foot_var::kForces> Dxy = Eigen::Matrix<double, 2, foot_var::kForces>::Zero();
+      const double sgn = half == 0 ? -1.0 : 1.0;
+      Dxy.col(foot_var::kSwingDuration) = sgn * vA.head<2>() / 16.0;
+      const int first = half == 0 ? foot_var::kStance1Pos : foot_var::kStance2Pos;
+      Dxy(0, first) = Dxy(0, foot_var::kApexPos) = 0.5;
+      Dxy(1, first + 1) = Dxy(1, foot_var::kApexPos + 1) = 0.5;
+      Dxy(0, foot_var::kApexVelXY) = sgn * Tp / 8.0;
+      Dxy(1, foot_var::kApexVelXY + 1) = sgn * Tp / 8.0;
+      Hff[i].topLeftCorner<foot_var::kForces, foot_var::kForces>() -= lv * Dxy.transpose() * hs.hessian * Dxy;
+      // Bilinear T_swing x velocities: d2 mid / dT dv = sgn/16 (x, y), and -1/16 for vz (second half).
+      const double gx = -hs.gradient.x(), gy = -hs.gradient.y();
+      const int cT = foot_var::kSwingDuration;
+      auto sym = [&](int a, int c, double v) {
+        Hff[i](a, c) += v;
+        Hff[i](c, a) += v;
+      };
+      sym(cT, foot_var::kApexVelXY, lv * gx * sgn / 16.0);
+      sym(cT, foot_var::kApexVelXY + 1, lv * gy * sgn / 16.0);
+      if (half == 1) sym(cT, foot_var::kTouchdownVz, -lv / 16.0);
+    }
+  }
+
+  // Friction rows: bilinear force x terrain normal (zero on planes).
+  {
+    int node_row = row_force;
+    for (int i = 0; i < kNumFeet; ++i) {
+      const FootLayout& f = Ly.feet[i];
+      const int nf = f.stance1_force_nodes + f.stance2_force_nodes;
+      for (int k = 0; k < nf; ++k, node_row += 5) {
+        const int pl = k < f.stance1_force_nodes ? foot_var::kStance1Pos : foot_var::kStance2Pos;
+        const int fl = foot_var::kForces + 6 * k;
+        const terrain::HeightSample hs = Ly.terrain->sample(x[f.offset + pl], x[f.offset + pl + 1]);
+        if (hs.hessian.isZero(0.0)) continue;
+        const TerrainFrame tf = terrainFrame(hs);
+        for (int e = 0; e < 2; ++e) {
+          Vec3 coef = lam[node_row] * tf.dn[e];
+          for (int q = 0; q < 4; ++q) {
+            const double sgn = (q % 2 == 0) ? 1.0 : -1.0;
+            const Vec3& dt = q < 2 ? tf.dt1[e] : tf.dt2[e];
+            coef += lam[node_row + 1 + q] * (sgn * dt - mu_pyr * tf.dn[e]);
+          }
+          for (int d = 0; d < 3; ++d) {
+            Hff[i](fl + d, pl + e) += coef[d];
+            Hff[i](pl + e, fl + d) += coef[d];
+          }
+        }
+      }
     }
   }
 }

@@ -93,6 +93,65 @@ inline void addNode(const SplineNode& n, double wx, double wv, Eigen::Matrix<dou
 }
 }  // namespace
 
+void PhaseSpline::addWeightedHessian(const double* params, double t, const Vec3& weight, Eigen::MatrixXd* H) const {
+  const int num_phases = static_cast<int>(phases_.size());
+  double start = t_start_;
+  int j = 0;
+  double Tj = 0.0;
+  for (;; ++j) {
+    Tj = phaseDuration(params, j);
+    if (j == num_phases - 1 || t < start + Tj) break;
+    start += Tj;
+  }
+  const Phase& ph = phases_[static_cast<size_t>(j)];
+  const int n = static_cast<int>(ph.polys.size());
+  const double Tp = Tj / n;
+  int k = static_cast<int>(std::floor((t - start) / Tp));
+  k = std::clamp(k, 0, n - 1);
+  const double s = t - start - k * Tp;
+  const SplineNode& na = nodes_[static_cast<size_t>(ph.polys[static_cast<size_t>(k)][0])];
+  const SplineNode& nb = nodes_[static_cast<size_t>(ph.polys[static_cast<size_t>(k)][1])];
+  const Vec3 x0 = nodeValue(na, params), v0 = nodeDeriv(na, params);
+  const Vec3 x1 = nodeValue(nb, params), v1 = nodeDeriv(nb, params);
+  const HermiteBasis b = hermiteBasis(s, Tp);
+  // Tp and s are affine in the independent durations D_m: dTp/dD_m = alpha_m, ds/dD_m = beta_m.
+  const bool in_last = j == num_phases - 1;
+  const int nd = num_phases - 1;
+  double alpha[8] = {0}, beta[8] = {0};
+  for (int m = 0; m < nd && m < 8; ++m) {
+    alpha[m] = in_last ? -1.0 / n : (m == j ? 1.0 / n : 0.0);
+    beta[m] = -(m < j ? 1.0 : 0.0) - k * alpha[m];
+  }
+  const double P_TT = weight.dot(b.pos_dTdT.apply<Vec3>(x0, v0, x1, v1));
+  const double P_Ts = weight.dot(b.vel_dT.apply<Vec3>(x0, v0, x1, v1));
+  const double P_ss = weight.dot(b.acc.apply<Vec3>(x0, v0, x1, v1));
+  for (int m = 0; m < nd; ++m) {
+    const int cm = phases_[static_cast<size_t>(m)].duration_param;
+    for (int q = 0; q < nd; ++q) {
+      const int cq = phases_[static_cast<size_t>(q)].duration_param;
+      (*H)(cm, cq) += P_TT * alpha[m] * alpha[q] + P_Ts * (alpha[m] * beta[q] + beta[m] * alpha[q]) +
+                      P_ss * beta[m] * beta[q];
+    }
+    // Mixed with node parameters: d/dD_m of the node weights.
+    auto mixed = [&](const SplineNode& nn, double wTx, double wsx, double wTv, double wsv) {
+      for (int d = 0; d < 3; ++d) {
+        if (nn.value_param[d] != kConstant) {
+          const double v = weight[d] * (wTx * alpha[m] + wsx * beta[m]);
+          (*H)(cm, nn.value_param[d]) += v;
+          (*H)(nn.value_param[d], cm) += v;
+        }
+        if (nn.deriv_param[d] != kConstant) {
+          const double v = weight[d] * (wTv * alpha[m] + wsv * beta[m]);
+          (*H)(cm, nn.deriv_param[d]) += v;
+          (*H)(nn.deriv_param[d], cm) += v;
+        }
+      }
+    };
+    mixed(na, b.pos_dT.x0, b.vel.x0, b.pos_dT.v0, b.vel.v0);
+    mixed(nb, b.pos_dT.x1, b.vel.x1, b.pos_dT.v1, b.vel.v1);
+  }
+}
+
 void PhaseSpline::evaluate(const double* params, double t, Eval* out, bool with_jacobian) const {
   const int num_phases = static_cast<int>(phases_.size());
   // Locate the phase: t belongs to phase j when it is before the phase's end (last phase: always).

@@ -42,10 +42,13 @@ struct PlannerModel {
 struct PlannerParams {
   double dt_base_poly = 0.1;     // s, base node spacing (paper: 0.1)
   double dt_dynamics = 0.1;      // s, SRBD constraint step
-  double dt_range_of_motion = 0.1;
+  double dt_range_of_motion = 0.05;  // finer than the dynamics: swings are short and leave the shape between samples otherwise
   // Phase-duration bounds (s).
   double min_stance = 0.10, max_stance = 2.0;
   double min_swing = 0.20, max_swing = 0.60;
+  // Durations move at most this far from the task's gait timing. It keeps every constraint's
+  // reach to a few polynomials, so the Jacobian pattern (and the KKT fill-in) stays small.
+  double duration_window = 0.15;
   double lift_off_margin = 0.02;  // a stance foot at t0 lifts off at least this long after t0
   double apex_clearance = 0.05;   // apex above terrain (foot surface), m
   double swing_clearance = 0.01;  // elsewhere in swing (sampled at the middle of each swing polynomial)

@@ -44,6 +44,9 @@ struct FootLayout {
   double t_start = 0.0;          // window start: -time_in_phase (stance at 0) or touchdown (swing at 0)
   bool starts_in_swing = false;
   int stance1_force_nodes = 0, stance2_force_nodes = 0;  // free force nodes
+  // The task's periodic gait timing (Sec. III-B) for this foot; the optimized durations stay
+  // within +-duration_window of it (and within the absolute bounds).
+  double nominal_stance1 = 0.0, nominal_swing = 0.0;
   // The fixed swing in flight at t = 0 (starts_in_swing only): Hermite from (p0, v0) at t = 0 to
   // the first stance position at t_start.
   Vec3 fixed_swing_p0 = Vec3::Zero(), fixed_swing_v0 = Vec3::Zero();
@@ -106,6 +109,15 @@ class TrajectoryProblem {
   const std::vector<int>& jacobianCols() const { return jac_cols_; }
   void jacobianValues(const double* x, double* values) const;
 
+  // Hessian of the Lagrangian obj_factor * cost + sum lambda_i g_i, lower triangle, fixed pattern.
+  // Exact except two documented terms that need third terrain derivatives (the foothold cost's
+  // curvature comes from central differences of its analytic gradient; the friction rows' second
+  // derivative of the terrain normal w.r.t. the foothold is left out): both vanish on planes.
+  int hessianNonZeros() const { return static_cast<int>(hess_rows_.size()); }
+  const std::vector<int>& hessianRows() const { return hess_rows_; }
+  const std::vector<int>& hessianCols() const { return hess_cols_; }
+  void hessianValues(const double* x, double obj_factor, const double* lambda, double* values) const;
+
   void setInitialStateTarget(const InitialStateTarget& target);
   const InitialStateTarget& initialStateTarget() const { return target_; }
 
@@ -121,6 +133,7 @@ class TrajectoryProblem {
   int num_rows_ = 0;
   std::vector<RowGroup> groups_;
   std::vector<int> jac_rows_, jac_cols_;
+  std::vector<int> hess_rows_, hess_cols_;
 };
 
 }  // namespace stride::planner

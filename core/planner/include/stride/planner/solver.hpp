@@ -17,7 +17,10 @@ struct SolverOptions {
   double constraint_tolerance = 1e-4; // Ipopt constr_viol_tol and our "converged" test (unscaled)
   double dual_tolerance = 1.0;        // Ipopt dual_inf_tol
   double max_wall_time_s = 0.0;       // > 0: stop after this much wall time (off by default)
-  int limited_memory_max_history = 6;
+  // eval_h (exact Hessian of the Lagrangian); measured slower here (indefinite, heavy inertia
+  // correction), so the default is Ipopt's limited-memory quasi-Newton.
+  bool exact_hessian = false;
+  int limited_memory_max_history = 6; // used when exact_hessian is false
   int print_level = 0;
   // Warm start: warm_start_init_point with small bound pushes; duals are used when given.
   bool warm_start = false;
@@ -50,6 +53,7 @@ struct SolverStats {
   int ipopt_status = 0;      // Ipopt::SolverReturn / ApplicationReturnStatus as an int
   std::string status;        // readable
   double solve_ms = 0.0;     // wall time of OptimizeTNLP
+  double solve_cpu_ms = 0.0; // CPU time of this thread in OptimizeTNLP (robust to a loaded machine)
   double total_ms = 0.0;     // including making and initializing the application
   double final_cost = 0.0;
   double final_inf_pr = 0.0; // our unscaled max constraint violation at the returned point

@@ -21,6 +21,7 @@ struct HermiteWeights {
 struct HermiteBasis {
   HermiteWeights pos, vel, acc, jerk;
   HermiteWeights pos_dT, vel_dT, acc_dT;
+  HermiteWeights pos_dTdT;  // second derivative of the value with respect to T (exact Hessians)
 };
 
 inline HermiteBasis hermiteBasis(double s, double T) {
@@ -40,6 +41,9 @@ inline HermiteBasis hermiteBasis(double s, double T) {
               -12.0 * s * iT3 + 18.0 * s2 * iT4, 2.0 * s * iT2 - 6.0 * s2 * iT3};
   b.acc_dT = {12.0 * iT3 - 36.0 * s * iT4, 4.0 * iT2 - 12.0 * s * iT3,
               -12.0 * iT3 + 36.0 * s * iT4, 2.0 * iT2 - 12.0 * s * iT3};
+  const double iT5 = iT4 * iT;
+  b.pos_dTdT = {-18.0 * s2 * iT4 + 24.0 * s3 * iT5, -4.0 * s2 * iT3 + 6.0 * s3 * iT4,
+                18.0 * s2 * iT4 - 24.0 * s3 * iT5, -2.0 * s2 * iT3 + 6.0 * s3 * iT4};
   return b;
 }
 

@@ -88,6 +88,10 @@ class PhaseSpline {
   // with_jacobian = false leaves dpos/dvel/dacc untouched.
   void evaluate(const double* params, double t, Eval* out, bool with_jacobian = true) const;
 
+  // H += sum_d weight_d * d^2 pos_d / d params^2 (num_params x num_params, both triangles).
+  // Only durations have second derivatives (with themselves and with node parameters).
+  void addWeightedHessian(const double* params, double t, const Vec3& weight, Eigen::MatrixXd* H) const;
+
   // Duration of phase j at these parameters (the last phase: what is left of the window).
   double phaseDuration(const double* params, int j) const;
   double phaseStart(const double* params, int j) const;

@@ -78,8 +78,8 @@ TEST(RecedingHorizon, CyclesReuseThePreviousPlanAndConverge) {
 
   const double period = 0.1;
   int swings_in_flight = 0;
-  // Two cycles: the second starts with two feet mid-swing. Longer chains run in the SIL tests.
-  for (int cycle = 1; cycle <= 2; ++cycle) {
+  // Four cycles: from the second on, feet start mid-swing. Longer chains run in the SIL tests.
+  for (int cycle = 1; cycle <= 4; ++cycle) {
     const double t_next = cycle * period;
     const mpc::Measurement now = fromPlan(plan, t_next - 0.5 * period);
     const planner::BaseState predicted = mpc::predictBase(plan, t_next, now, mpc::PredictionGains{});

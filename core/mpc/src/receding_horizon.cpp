@@ -28,7 +28,7 @@ Vec3 onTerrain(const Vec3& p, const terrain::Terrain& t, double radius) {
   return Vec3(p.x(), p.y(), t.height(p.x(), p.y()) + radius);
 }
 
-constexpr double kMinRemainingSwing = 0.03;  // s: a swing this close to touchdown counts as landed
+constexpr double kMinRemainingSwing = 0.005;  // s: a swing this close to touchdown counts as landed
 
 }  // namespace
 

@@ -2,7 +2,7 @@
 // build the next constant-size task (feet mid-swing keep their swing), warm it with the heuristic
 // and solve again, several cycles in a row.
 #include <stride/init/naive_guess.hpp>
-#include <stride/mpc/receding_horizon.hpp>
+#include <stride/mpc/mpc_controller.hpp>
 #include <stride/planner/robot_model.hpp>
 
 #include <gtest/gtest.h>
@@ -152,4 +152,77 @@ TEST(RecedingHorizon, ReferenceIsTheBaseOriginWithConsistentDerivatives) {
   EXPECT_LT(worst_v, 1e-6);
   EXPECT_LT(worst_a, 1e-4);
   EXPECT_LT(worst_w, 1e-6);
+}
+
+namespace {
+// Measurements that drift away from the plan, a little more at every iteration.
+class DriftingSource final : public mpc::MeasurementSource {
+ public:
+  DriftingSource(const mpc::MpcPlan& plan, double t) : plan_(plan), t_(t) {}
+  bool measurementForIteration(int iteration, mpc::Measurement* m) override {
+    *m = fromPlan(plan_, t_ + 0.001 * iteration);
+    m->com.position += Vec3(0.002 * (iteration + 1), -0.001 * (iteration + 1), 0.0);
+    ++calls;
+    return true;
+  }
+  int calls = 0;
+
+ private:
+  const mpc::MpcPlan& plan_;
+  double t_;
+};
+}  // namespace
+
+TEST(MpcController, InitialStateTargetIsRefreshedDuringTheSolveAndThePlanStartsThere) {
+  Fixture fx;
+  mpc::MpcConfig cfg;
+  cfg.solver.max_iterations = 100;
+  cfg.alpha = mpc::PredictionGains{1, 1, 1, 1};
+  mpc::MpcController mpc(fx.robot, fx.model, fx.params, cfg, std::make_unique<mpc::RecedingHeuristic>());
+  const planner::Task start = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
+  mpc::Measurement m;
+  m.com = start.start;
+  for (int i = 0; i < 4; ++i) {
+    m.foot[static_cast<size_t>(i)] = start.feet[static_cast<size_t>(i)].position;
+    m.contact[static_cast<size_t>(i)] = true;
+  }
+  mpc::CycleReport rep;
+  const auto first = mpc.cycle(0, 0.0, m, nullptr, mpc::UserGoal{1.0, 0.0, 0.0}, fx.flat, nullptr, &rep);
+  ASSERT_TRUE(first) << rep.reason;
+  EXPECT_TRUE(rep.goal_clamped);
+
+  const double t_next = 0.1;
+  const mpc::Measurement now = fromPlan(*first, 0.05);
+  DriftingSource drift(*first, 0.05);
+  const auto second = mpc.cycle(1, t_next, now, &drift, mpc::UserGoal{1.0, 0.0, 0.0}, fx.flat, first.get(), &rep);
+  ASSERT_TRUE(second) << rep.reason;
+  std::printf("target refreshed %d times over %d iterations; first (%.4f %.4f) last (%.4f %.4f)\n", rep.target_updates,
+              rep.stats.iterations, rep.first_target.position.x(), rep.first_target.position.y(),
+              rep.last_target.position.x(), rep.last_target.position.y());
+  EXPECT_GT(rep.target_updates, 3);
+  EXPECT_GT((rep.last_target.position - rep.first_target.position).norm(), 0.005) << "the target moved during the solve";
+  const Vec3 start_pos = second->sample(t_next).base_position;
+  EXPECT_LT((start_pos - rep.last_target.position).norm(), 1e-3) << "the plan starts at the last refreshed state";
+  EXPECT_GT((start_pos - rep.first_target.position).norm(), 0.004) << "not at the first one";
+}
+
+TEST(MpcController, AFailedCycleSaysWhyAndReturnsNoPlan) {
+  Fixture fx;
+  mpc::MpcConfig cfg;
+  cfg.solver.max_iterations = 1;  // cannot converge in one iteration from a naive guess
+  mpc::MpcController mpc(fx.robot, fx.model, fx.params, cfg, std::make_unique<mpc::RecedingHeuristic>());
+  const planner::Task start = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
+  mpc::Measurement m;
+  m.com = start.start;
+  for (int i = 0; i < 4; ++i) {
+    m.foot[static_cast<size_t>(i)] = start.feet[static_cast<size_t>(i)].position;
+    m.contact[static_cast<size_t>(i)] = true;
+  }
+  mpc::CycleReport rep;
+  EXPECT_EQ(mpc.cycle(0, 0.0, m, nullptr, mpc::UserGoal{1.0, 0.0, 0.0}, fx.flat, nullptr, &rep), nullptr);
+  EXPECT_FALSE(rep.accepted);
+  EXPECT_NE(rep.reason.find("violation"), std::string::npos) << rep.reason;
+  m.com.position.z() = NAN;
+  EXPECT_EQ(mpc.cycle(1, 0.0, m, nullptr, mpc::UserGoal{1.0, 0.0, 0.0}, fx.flat, nullptr, &rep), nullptr);
+  EXPECT_NE(rep.reason.find("task:"), std::string::npos) << rep.reason;
 }

@@ -1,0 +1,90 @@
+#pragma once
+// One MPC cycle (paper Fig. 2, Sec. III-B/D), without threads or clocks: predict the state at the
+// next plan's start, build the constant-size task, initialize, run at most N Ipopt iterations
+// while refreshing the initial-state constraint from newer measurements at every iteration, and
+// decide whether the plan is good enough to hand over (else: the paper's fallback, keep the
+// previous plan another cycle). The runtime's MPC thread calls cycle(); in lockstep its
+// MeasurementSource blocks until the sim time of each iteration has come, so the result depends
+// on sim time alone.
+
+#include <stride/mpc/receding_horizon.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace stride::mpc {
+
+// Newer measurements during a solve: iteration i (0-based) asks once; return false to keep the
+// current target (e.g. shutting down).
+class MeasurementSource {
+ public:
+  virtual ~MeasurementSource() = default;
+  virtual bool measurementForIteration(int iteration, Measurement* m) = 0;
+};
+
+// Chooses the task's timing/goal and the initial guess of each cycle.
+class CycleInitializer {
+ public:
+  virtual ~CycleInitializer() = default;
+  virtual const char* name() const = 0;
+  // May change the task's goal or gait (LMTR proposes its own); the default keeps it.
+  virtual planner::Task prepare(const planner::Task& task, const UserGoal& /*goal*/) { return task; }
+  virtual std::vector<double> guess(const planner::TrajectoryProblem& problem, const MpcPlan* previous, double t_next) = 0;
+};
+
+// Sec. III-B: the previous solution's overlap reused, the rest interpolated to the goal.
+class RecedingHeuristic final : public CycleInitializer {
+ public:
+  const char* name() const override { return "heuristic"; }
+  std::vector<double> guess(const planner::TrajectoryProblem& problem, const MpcPlan* previous, double t_next) override {
+    return heuristicGuess(problem, previous, t_next);
+  }
+};
+
+struct MpcConfig {
+  GaitConfig gait;
+  PredictionGains alpha;
+  SegmentLimits limits;
+  planner::SolverOptions solver;   // max_iterations = N
+  double accept_max_violation = 2e-2;  // a plan whose worst constraint violation is above this is not used
+  bool in_solver_updates = true;       // refresh the initial-state target at every iteration
+};
+
+struct CycleReport {
+  int64_t cycle = 0;
+  double t_next = 0.0;
+  bool accepted = false;
+  std::string reason;  // why not accepted: "solver: ...", "violation ...", "task: ..."
+  bool goal_clamped = false;
+  planner::SolverStats stats;
+  double init_ms = 0.0;
+  int target_updates = 0;
+  planner::BaseState first_target, last_target;
+  int variables = 0, constraints = 0;
+};
+
+class MpcController {
+ public:
+  MpcController(const robot::RobotDescription& robot, const planner::PlannerModel& model,
+                const planner::PlannerParams& params, const MpcConfig& config, std::unique_ptr<CycleInitializer> initializer);
+
+  // Plans the segment starting at t_next from the measurement `now` (taken at now.t < t_next)
+  // and the plan in force. Returns the new plan, or nullptr when the cycle failed (report says why).
+  std::shared_ptr<const MpcPlan> cycle(int64_t k, double t_next, const Measurement& now, MeasurementSource* updates,
+                                       const UserGoal& goal, terrain::TerrainPtr terrain, const MpcPlan* previous,
+                                       CycleReport* report);
+
+  const MpcConfig& config() const { return config_; }
+  const planner::PlannerModel& model() const { return model_; }
+  const CycleInitializer& initializer() const { return *initializer_; }
+
+ private:
+  const robot::RobotDescription& robot_;
+  planner::PlannerModel model_;
+  planner::PlannerParams params_;
+  MpcConfig config_;
+  std::unique_ptr<CycleInitializer> initializer_;
+};
+
+}  // namespace stride::mpc

@@ -1,0 +1,104 @@
+#include "stride/mpc/mpc_controller.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace stride::mpc {
+
+namespace {
+
+// Refreshes the initial-state target from the newest measurement at every Ipopt iteration:
+// eq. (3)-(4) again with the newer tracking error. Footholds of stance feet stay those of the task.
+class RefreshingProvider final : public planner::InitialStateProvider {
+ public:
+  RefreshingProvider(MeasurementSource* source, const MpcPlan* previous, double t_next, const PredictionGains& alpha,
+                     planner::InitialStateTarget target, CycleReport* report)
+      : source_(source), previous_(previous), t_next_(t_next), alpha_(alpha), target_(std::move(target)), report_(report) {}
+
+  bool update(int iteration, planner::InitialStateTarget* target) override {
+    Measurement m;
+    if (!source_ || !previous_ || !source_->measurementForIteration(iteration, &m)) return false;
+    if (!(m.t <= t_next_)) return false;  // never predict from a measurement past the plan start
+    target_.base = predictBase(*previous_, t_next_, m, alpha_);
+    *target = target_;
+    ++report_->target_updates;
+    report_->last_target = target_.base;
+    return true;
+  }
+
+ private:
+  MeasurementSource* source_;
+  const MpcPlan* previous_;
+  double t_next_;
+  PredictionGains alpha_;
+  planner::InitialStateTarget target_;
+  CycleReport* report_;
+};
+
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+MpcController::MpcController(const robot::RobotDescription& robot, const planner::PlannerModel& model,
+                             const planner::PlannerParams& params, const MpcConfig& config,
+                             std::unique_ptr<CycleInitializer> initializer)
+    : robot_(robot), model_(model), params_(params), config_(config), initializer_(std::move(initializer)) {
+  model_.validate();
+  params_.validate();
+  if (!initializer_) throw std::invalid_argument("MpcController: no initializer");
+  if (config_.solver.max_iterations < 1) throw std::invalid_argument("MpcController: max_iterations must be >= 1");
+}
+
+std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, const Measurement& now,
+                                                    MeasurementSource* updates, const UserGoal& goal,
+                                                    terrain::TerrainPtr terrain, const MpcPlan* previous,
+                                                    CycleReport* report) {
+  *report = CycleReport{};
+  report->cycle = k;
+  report->t_next = t_next;
+  const MpcPlan* prev = (previous && previous->covers(t_next) && previous->covers(now.t)) ? previous : nullptr;
+  const auto t_init = std::chrono::steady_clock::now();
+  std::unique_ptr<planner::TrajectoryProblem> problem;
+  std::vector<double> x0;
+  try {
+    const planner::BaseState predicted = prev ? predictBase(*prev, t_next, now, config_.alpha) : now.com;
+    const planner::Goal g = segmentGoal(predicted, goal, config_.limits, &report->goal_clamped);
+    planner::Task task = nextTask(prev, t_next, now, predicted, g, std::move(terrain), config_.gait, model_, params_);
+    task = initializer_->prepare(task, goal);
+    problem = std::make_unique<planner::TrajectoryProblem>(model_, params_, task);
+    x0 = initializer_->guess(*problem, prev, t_next);
+    report->first_target = predicted;
+    report->last_target = predicted;
+  } catch (const std::exception& e) {
+    report->reason = std::string("task: ") + e.what();
+    report->init_ms = msSince(t_init);
+    return nullptr;
+  }
+  report->init_ms = msSince(t_init);
+  report->variables = problem->numVariables();
+  report->constraints = problem->numConstraints();
+
+  RefreshingProvider provider(updates, prev, t_next, config_.alpha, problem->initialStateTarget(), report);
+  const planner::SolveResult r =
+      planner::solve(*problem, x0, config_.solver, config_.in_solver_updates ? &provider : nullptr);
+  report->stats = r.stats;
+  const bool finite = std::isfinite(r.stats.final_inf_pr) && std::isfinite(r.stats.final_cost);
+  if (!finite || !(r.stats.final_inf_pr <= config_.accept_max_violation)) {
+    report->reason = "violation " + std::to_string(r.stats.final_inf_pr) + " in " + r.stats.worst_group + " (" +
+                     r.stats.status + ")";
+    return nullptr;
+  }
+  auto plan = std::make_shared<MpcPlan>();
+  plan->t0 = t_next;
+  plan->cycle = k;
+  plan->solution = r.solution;
+  plan->touchdown_speed = touchdownSpeeds(r.solution);
+  plan->start_feet = problem->task().feet;
+  report->accepted = true;
+  return plan;
+}
+
+}  // namespace stride::mpc

@@ -1,0 +1,1 @@
+stride_add_gtest(test_init LABEL unit SOURCES test_init.cpp LIBS stride_planner stride_planner_robot stride_init stride_task_file)

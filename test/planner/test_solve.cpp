@@ -1,0 +1,192 @@
+// Solutions of the benchmark tasks are physical when sampled 10x finer than the constraint grid;
+// bad tasks give clear errors or a failure status; the solver API (initial-state provider, warm
+// start, wall-time limit, sampling inside a fixed swing) does what its header says.
+#include "planner_test_util.hpp"
+
+#include <stride/planner/solver.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <iostream>
+
+using namespace stride;
+using namespace stride::planner;
+
+namespace {
+SolveResult solveCase(const std::string& name, const SolverOptions* o = nullptr) {
+  const auto tf = test::loadCase(name);
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  SolverOptions opt = o ? *o : SolverOptions{};
+  opt.max_iterations = tf.max_iterations;
+  return solve(p, init::naiveGuess(p), opt);
+}
+
+void expectThrowsWith(const std::function<void()>& f, const std::string& text) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception, expected one mentioning '" << text << "'";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+  }
+}
+}  // namespace
+
+class SolveCase : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SolveCase, ConvergesToAPhysicalPlan) {
+  const SolveResult r = solveCase(GetParam());
+  ASSERT_TRUE(r.stats.converged) << r.stats.status << " inf_pr " << r.stats.final_inf_pr << " in "
+                                 << r.stats.worst_group;
+  EXPECT_LE(r.stats.final_inf_pr, 1e-4);
+  EXPECT_EQ(static_cast<int>(r.stats.per_iteration.size()), r.stats.iterations + 1);  // iteration 0 included
+  const PlannerParams params;
+  const PhysicsReport ph = checkPhysics(r.solution, params.dt_dynamics / 10.0);
+  const double mg = test::robotModel().mass * test::robotModel().gravity;
+  RecordProperty("rms_linear_residual_n", std::to_string(ph.rms_linear_residual));
+  RecordProperty("max_linear_residual_n", std::to_string(ph.max_linear_residual));
+  std::cout << GetParam() << ": residual lin rms " << ph.rms_linear_residual << " max " << ph.max_linear_residual
+            << " N, ang rms " << ph.rms_angular_residual << " max " << ph.max_angular_residual
+            << " N m, friction " << ph.max_friction_violation << " N, slip " << ph.max_stance_slip
+            << " m, stance height " << ph.max_stance_height_error << " m, swing force " << ph.max_swing_force
+            << " N, range of motion " << ph.max_range_of_motion << "\n";
+  // Between the 0.1 s dynamics samples the cubic forces and the linear base acceleration differ:
+  // a few percent of the weight on average.
+  EXPECT_LE(ph.rms_linear_residual, 0.08 * mg);
+  EXPECT_LE(ph.max_linear_residual, 0.25 * mg);
+  EXPECT_LE(ph.rms_angular_residual, 0.04 * mg);
+  EXPECT_LE(ph.max_friction_violation, 0.01 * mg);
+  EXPECT_LE(ph.max_stance_slip, 1e-9);           // one foothold variable per stance
+  EXPECT_LE(ph.max_stance_height_error, 1e-4);   // on the terrain
+  EXPECT_EQ(ph.max_swing_force, 0.0);            // no force out of contact
+  EXPECT_LE(ph.max_swing_penetration, 0.02);
+  EXPECT_LE(ph.max_range_of_motion, 1.15);
+  // Durations were optimized: at least one foot's timing moved off the nominal gait.
+  int moved = 0;
+  for (int i = 0; i < kNumFeet; ++i) {
+    const auto s = r.solution.schedule(i);
+    const auto& f = r.solution.layout().feet[i];
+    if (std::abs(s.lift_off - s.window_start - f.nominal_stance1) > 1e-3) ++moved;
+  }
+  EXPECT_GT(moved, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Benchmarks, SolveCase, ::testing::ValuesIn(test::caseNames()));
+
+TEST(SolveApi, FixedSwingIsSampledFromTheTaskAndCarriesNoForce) {
+  const auto tf = test::loadCase("trot_midswing_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  const Solution guess(p.layout(), init::naiveGuess(p));
+  const PlanSample s0 = guess.sample(0.0);
+  EXPECT_FALSE(s0.contact[0]);
+  EXPECT_LE((s0.foot_position[0] - tf.task.feet[0].position).norm(), 1e-12);
+  EXPECT_EQ(s0.foot_force[0].norm(), 0.0);
+  EXPECT_TRUE(s0.contact[1]);
+  const FootSchedule sch = guess.schedule(0);
+  EXPECT_TRUE(sch.starts_in_swing);
+  EXPECT_NEAR(sch.window_start, 0.15, 1e-12);
+  EXPECT_TRUE(guess.sample(0.16).contact[0]);
+}
+
+TEST(SolveApi, InitialStateTargetRefreshedDuringTheSolveIsMet) {
+  const auto tf = test::loadCase("trot_1.2s_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  struct Shift : InitialStateProvider {
+    int calls = 0;
+    bool update(int iteration, InitialStateTarget* t) override {
+      ++calls;
+      if (iteration != 3) return false;
+      t->base.position.x() += 0.01;  // the state estimate moved by 1 cm
+      t->base.linear_velocity.x() = 0.05;
+      return true;
+    }
+  } provider;
+  SolverOptions o;
+  const SolveResult r = solve(p, init::naiveGuess(p), o, &provider);
+  EXPECT_GT(provider.calls, 3);
+  ASSERT_TRUE(r.stats.converged) << r.stats.status;
+  const PlanSample s = r.solution.sample(0.0);
+  EXPECT_NEAR(s.base_position.x(), tf.task.start.position.x() + 0.01, 1e-4);
+  EXPECT_NEAR(s.base_linear_velocity.x(), 0.05, 1e-4);
+}
+
+TEST(SolveApi, WarmStartFromASolutionConvergesInFewIterations) {
+  const auto tf = test::loadCase("trot_1.2s_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  const SolveResult cold = solve(p, init::naiveGuess(p), SolverOptions{});
+  ASSERT_TRUE(cold.stats.converged);
+  SolverOptions o;
+  o.warm_start = true;
+  const SolveResult warm = solve(p, cold.point.x, o, nullptr, &cold.point);
+  EXPECT_TRUE(warm.stats.converged) << warm.stats.status;
+  EXPECT_LT(warm.stats.iterations, cold.stats.iterations);
+  EXPECT_LE(warm.stats.iterations, 10);
+}
+
+TEST(SolveApi, WallTimeLimitStopsWithAFailureStatus) {
+  SolverOptions o;
+  o.max_wall_time_s = 1e-4;
+  const SolveResult r = solveCase("walk_3s_flat", &o);
+  EXPECT_FALSE(r.stats.converged);
+  EXPECT_NE(r.stats.status.find("user_requested_stop"), std::string::npos) << r.stats.status;
+}
+
+TEST(SolveApi, IterationCapGivesAnHonestStatus) {
+  SolverOptions o;
+  o.max_iterations = 2;
+  const auto tf = test::loadCase("trot_step_up_box");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  const SolveResult r = solve(p, init::naiveGuess(p), o);
+  EXPECT_FALSE(r.stats.converged);
+  EXPECT_EQ(r.stats.status, "maximum_iterations_exceeded");
+  EXPECT_GT(r.stats.final_inf_pr, 1e-4);  // reported, not hidden
+}
+
+TEST(BadTasks, AreRejectedWithAClearMessage) {
+  const PlannerModel& m = test::robotModel();
+  const PlannerParams params;
+  auto base = [&] { return test::loadCase("trot_1.2s_flat").task; };
+  Task t = base();
+  t.goal.x = 5.0;
+  expectThrowsWith([&] { TrajectoryProblem p(m, params, t); }, "goal out of reach");
+  t = base();
+  t.start.linear_velocity.y() = std::nan("");
+  expectThrowsWith([&] { TrajectoryProblem p(m, params, t); }, "non-finite");
+  t = base();
+  t.feet[2].position.z() -= 0.1;
+  expectThrowsWith([&] { TrajectoryProblem p(m, params, t); }, "below the terrain");
+  t = base();
+  t.horizon = 0.0;
+  expectThrowsWith([&] { TrajectoryProblem p(m, params, t); }, "horizon");
+  t = base();
+  t.terrain = nullptr;
+  expectThrowsWith([&] { TrajectoryProblem p(m, params, t); }, "terrain");
+  t = base();
+  t.feet[0].phase = FootPhase::kSwing;
+  t.feet[0].swing_duration = 0.1;
+  t.feet[0].time_in_phase = 0.2;
+  expectThrowsWith([&] { TrajectoryProblem p(m, params, t); }, "swing_duration");
+  // A guess with NaN is refused by the solver.
+  t = base();
+  TrajectoryProblem p(m, params, t);
+  auto x = init::naiveGuess(p);
+  x[5] = std::nan("");
+  expectThrowsWith([&] { solve(p, x, SolverOptions{}); }, "not finite");
+}
+
+TEST(BadTasks, AHardButValidTaskNeverReturnsASilentlyInfeasiblePlan) {
+  Task t = test::loadCase("trot_1.2s_flat").task;
+  t.goal.x = 1.7;  // 1.4 m/s: allowed by validation, beyond this gait's reach
+  t.goal.yaw = 1.2;
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, t);
+  SolverOptions o;
+  o.max_iterations = 60;
+  const SolveResult r = solve(p, init::naiveGuess(p), o);
+  if (r.stats.converged)
+    EXPECT_LE(r.stats.final_inf_pr, o.constraint_tolerance);
+  else
+    EXPECT_FALSE(r.stats.status.empty());
+  // The reported violation is the real one at the returned point.
+  EXPECT_NEAR(r.stats.final_inf_pr, p.maxViolation(r.point.x.data()), 1e-12);
+}

@@ -13,5 +13,5 @@ stride_target_warnings(stride_sim_core)
 add_executable(stride_sim src/main.cpp src/renderer.cpp)
 target_link_libraries(stride_sim PRIVATE stride_sim_core stride_sim_depth nlohmann_json::nlohmann_json
   OpenCV::core OpenCV::imgproc OpenCV::imgcodecs
-  ${STRIDE_EGL_LIBRARY} ${STRIDE_OPENGL_LIBRARY} ${CMAKE_DL_LIBS})
+  ${STRIDE_EGL_LIBRARY} ${STRIDE_OPENGL_LIBRARY} ${CMAKE_DL_LIBS} Threads::Threads)
 stride_target_warnings(stride_sim)

@@ -24,7 +24,10 @@
 
 #include <sys/select.h>
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -226,10 +229,14 @@ class TrajectoryWriter {
 
 // The two depth cameras at 6 Hz of sim time: the front one captures at tick n when floor(6 n / 400)
 // steps (integer arithmetic: the same ticks on every run), the rear one a tick later; frames are
-// stamped with the sim time of their tick.
+// stamped with the sim time of their tick. Lockstep: captured in line, before the tick's state.
+// Realtime: a worker thread casts the rays of both cameras on a snapshot of qpos taken at the
+// front's tick (its own mjData), so a 30-40 ms capture on heavy terrain does not break the 2.5 ms
+// deadlines; a capture still running when the next is due makes that one skipped (counted).
 class DepthPublisher {
  public:
-  DepthPublisher(std::uint64_t seed, bool noisy) {
+  DepthPublisher(const Simulator& sim, lcm::LCM* lcm, std::uint64_t seed, bool noisy, bool async)
+      : sim_(sim), lcm_(lcm) {
     for (auto config : {stride::sim::frontDepthSensor(), stride::sim::rearDepthSensor()}) {
       if (!noisy) {
         config.noise_per_m2 = 0.0;
@@ -240,47 +247,113 @@ class DepthPublisher {
     }
     msg_.resize(sensors_.size());
     seq_.assign(sensors_.size(), 0);
+    if (async) {
+      snapshot_ = sim.model().makeData();
+      worker_ = std::thread([this] { work(); });
+    }
+  }
+  ~DepthPublisher() { stop(); }
+
+  // Joins the realtime worker (a capture in flight finishes and is counted).
+  void stop() {
+    if (worker_.joinable()) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        quit_ = true;
+      }
+      wake_.notify_one();
+      worker_.join();
+    }
   }
 
-  int publishIfDue(lcm::LCM& lcm, const Simulator& sim) {
-    const std::int64_t n = sim.seq();
-    const auto per_s = static_cast<std::int64_t>(std::llround(1.0 / sim.period()));
+  void publishIfDue() {
+    const std::int64_t n = sim_.seq();
+    const auto per_s = static_cast<std::int64_t>(std::llround(1.0 / sim_.period()));
     const auto rate = static_cast<std::int64_t>(std::llround(rate_hz_));
-    int published = 0;
     for (size_t k = 0; k < sensors_.size(); ++k) {
       // Camera k runs k ticks behind the first, so one tick never carries two captures.
       const std::int64_t nk = n - static_cast<std::int64_t>(k);
       if (nk < 0 || (nk != 0 && (nk * rate) / per_s == ((nk - 1) * rate) / per_s)) continue;
-      ++published;
-      sensors_[k].capture(sim.model().model(), const_cast<mjData*>(sim.data()), sim.model().index(), &frame_);
-      stride_lcm::depth_points_t& m = msg_[k];
-      m.utime = sim.state().utime;
-      m.seq = seq_[k]++;
-      m.sensor_name = sensors_[k].config().name;
-      const auto& p = frame_.sensor_position;
-      const auto& q = frame_.sensor_orientation;
-      m.sensor_pos[0] = p.x();
-      m.sensor_pos[1] = p.y();
-      m.sensor_pos[2] = p.z();
-      m.sensor_quat[0] = q.w();
-      m.sensor_quat[1] = q.x();
-      m.sensor_quat[2] = q.y();
-      m.sensor_quat[3] = q.z();
-      m.n_points = static_cast<std::int32_t>(frame_.points.size());
-      m.points.resize(frame_.points.size());
-      for (size_t i = 0; i < frame_.points.size(); ++i)
-        m.points[i] = {frame_.points[i].x(), frame_.points[i].y(), frame_.points[i].z()};
-      lcm.publish(k == 0 ? stride_lcm::channels::kDepthFront : stride_lcm::channels::kDepthRear, &m);
+      if (!worker_.joinable()) {
+        captureAndPublish(k, sim_.data(), sim_.state().utime);
+        continue;
+      }
+      if (k != 0) continue;  // realtime: one job captures both cameras on the front's tick
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (job_pending_ || job_running_) {
+        ++skipped_;
+        continue;
+      }
+      const mjModel* m = sim_.model().model();
+      std::copy(sim_.data()->qpos, sim_.data()->qpos + m->nq, snapshot_->qpos);
+      job_utime_ = sim_.state().utime;
+      job_pending_ = true;
+      wake_.notify_one();
     }
-    return published;
+  }
+
+  std::int64_t published() const { return published_.load(); }
+  std::int64_t skipped() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return skipped_;
   }
 
  private:
+  void work() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [this] { return quit_ || job_pending_; });
+      if (quit_) return;
+      job_pending_ = false;
+      job_running_ = true;
+      const std::int64_t utime = job_utime_;
+      lock.unlock();
+      mj_kinematics(sim_.model().model(), snapshot_.get());
+      for (size_t k = 0; k < sensors_.size(); ++k) captureAndPublish(k, snapshot_.get(), utime);
+      lock.lock();
+      job_running_ = false;
+    }
+  }
+
+  void captureAndPublish(size_t k, const mjData* d, std::int64_t utime) {
+    sensors_[k].capture(sim_.model().model(), const_cast<mjData*>(d), sim_.model().index(), &frame_);
+    stride_lcm::depth_points_t& m = msg_[k];
+    m.utime = utime;
+    m.seq = seq_[k]++;
+    m.sensor_name = sensors_[k].config().name;
+    const auto& p = frame_.sensor_position;
+    const auto& q = frame_.sensor_orientation;
+    m.sensor_pos[0] = p.x();
+    m.sensor_pos[1] = p.y();
+    m.sensor_pos[2] = p.z();
+    m.sensor_quat[0] = q.w();
+    m.sensor_quat[1] = q.x();
+    m.sensor_quat[2] = q.y();
+    m.sensor_quat[3] = q.z();
+    m.n_points = static_cast<std::int32_t>(frame_.points.size());
+    m.points.resize(frame_.points.size());
+    for (size_t i = 0; i < frame_.points.size(); ++i)
+      m.points[i] = {frame_.points[i].x(), frame_.points[i].y(), frame_.points[i].z()};
+    lcm_->publish(k == 0 ? stride_lcm::channels::kDepthFront : stride_lcm::channels::kDepthRear, &m);
+    ++published_;
+  }
+
+  const Simulator& sim_;
+  lcm::LCM* lcm_;
   std::vector<stride::sim::DepthSensor> sensors_;
   std::vector<stride_lcm::depth_points_t> msg_;
   std::vector<std::int64_t> seq_;
   stride::sim::DepthFrame frame_;
   double rate_hz_ = 6.0;
+  std::atomic<std::int64_t> published_{0};
+  // Realtime worker.
+  stride::robot::MjDataPtr snapshot_;
+  std::thread worker_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  bool quit_ = false, job_pending_ = false, job_running_ = false;
+  std::int64_t job_utime_ = 0;
+  std::int64_t skipped_ = 0;
 };
 
 std::string hex64(std::uint64_t v) {
@@ -373,12 +446,11 @@ int main(int argc, char** argv) {
 
     std::unique_ptr<DepthPublisher> depth;
     if (args.depth)
-      depth = std::make_unique<DepthPublisher>(args.seed ? *args.seed : scenario.noise.seed,
-                                               args.noise && scenario.noise.enabled);
-    std::int64_t depth_frames = 0;
+      depth = std::make_unique<DepthPublisher>(sim, &lcm, args.seed ? *args.seed : scenario.noise.seed,
+                                               args.noise && scenario.noise.enabled, args.mode == "realtime");
     // Depth of tick n goes out before state n: a runtime that fuses on state time has it in time.
     auto publishState = [&]() {
-      if (depth) depth_frames += depth->publishIfDue(lcm, sim);
+      if (depth) depth->publishIfDue();
       lcm.publish(stride_lcm::channels::kState, &sim.state());
       trajectory.add(sim.state());
       renderIfDue();
@@ -486,7 +558,11 @@ int main(int argc, char** argv) {
     j["distance_m"] = std::hypot(st.base_pos[0] - scenario.start.x, st.base_pos[1] - scenario.start.y);
     j["noise"] = args.noise && scenario.noise.enabled;
     j["frames_rendered"] = frames;
+    if (depth) depth->stop();
+    const std::int64_t depth_frames = depth ? depth->published() : 0;
+    const std::int64_t depth_skipped = depth ? depth->skipped() : 0;
     j["depth_frames"] = depth_frames;  // front + rear
+    j["depth_skipped"] = depth_skipped;
     if (renderer) j["render_backend"] = renderer->backend();
     j["trajectory_digest"] = hex64(sim.digest());
     std::cout << j.dump() << std::endl;

@@ -162,6 +162,10 @@ TEST(MujocoModel, SceneHasGroundBoxesAndNoSelfCollision) {
   EXPECT_NEAR(m->geom_size[3 * ix.terrain_geoms[1] + 2], 0.05, 1e-12);
   EXPECT_NEAR(m->geom_quat[4 * ix.terrain_geoms[1] + 3], std::sin(0.15), 1e-12);
   EXPECT_EQ(m->vis.global.offwidth, 1280);
+  // Groups: a ray that skips group 1 passes through the robot and hits the terrain.
+  for (int g = 0; g < m->ngeom; ++g)
+    EXPECT_EQ(m->geom_group[g], ix.isRobotGeom(m, g) ? stride::robot::kRobotGeomGroup
+                                                     : stride::robot::kTerrainGeomGroup);
   // Folded legs overlapping the base: no contacts unless something touches the terrain.
   auto d = mm.makeData();
   JointVector q = description().nominalJoints();
@@ -170,6 +174,13 @@ TEST(MujocoModel, SceneHasGroundBoxesAndNoSelfCollision) {
   mm.setJoints(d.get(), q);
   mj_forward(m, d.get());
   EXPECT_EQ(d->ncon, 0);
+  const mjtNum from[3] = {-2, 0, 3}, down[3] = {0, 0, -1};
+  int hit = -1;
+  EXPECT_LT(mj_ray(m, d.get(), from, down, nullptr, 1, -1, &hit), 1.2);
+  EXPECT_TRUE(ix.isRobotGeom(m, hit));
+  const mjtByte terrain_only[6] = {1, 0, 0, 0, 0, 0};
+  EXPECT_NEAR(mj_ray(m, d.get(), from, down, terrain_only, 1, -1, &hit), 3.0, 1e-9);
+  EXPECT_EQ(hit, ix.ground_geom);
 }
 
 TEST(MujocoModel, StandsOnItsFeetWithSmallPenetration) {

@@ -186,11 +186,13 @@ std::string makeMujocoXml(const RobotDescription& description, const MujocoBuild
   w.line("</asset>");
   w.line("<default>");
   w.line("  <geom condim=\"3\" friction=\"" + friction + "\" solref=\"" + solref + "\" solimp=\"" + solimp + "\"/>");
-  w.line("  <default class=\"robot\"><geom contype=\"" + robot_type + "\" conaffinity=\"" + robot_affinity +
+  const std::string robot_group = " group=\"" + std::to_string(kRobotGeomGroup) + "\"";
+  w.line("  <default class=\"robot\"><geom" + robot_group + " contype=\"" + robot_type + "\" conaffinity=\"" + robot_affinity +
          "\" rgba=\"0.85 0.45 0.1 1\"/></default>");
-  w.line("  <default class=\"foot\"><geom contype=\"" + robot_type + "\" conaffinity=\"" + robot_affinity +
+  w.line("  <default class=\"foot\"><geom" + robot_group + " contype=\"" + robot_type + "\" conaffinity=\"" + robot_affinity +
          "\" rgba=\"0.1 0.1 0.1 1\"/></default>");
-  w.line("  <default class=\"terrain\"><geom " + terrain_bits + " material=\"terrain\"/></default>");
+  w.line("  <default class=\"terrain\"><geom group=\"" + std::to_string(kTerrainGeomGroup) + "\" " + terrain_bits +
+         " material=\"terrain\"/></default>");
   w.line("</default>");
   w.line("<worldbody>");
   ++w.indent;

@@ -32,6 +32,10 @@ namespace stride::robot {
 inline constexpr int kRobotContype = 1;
 inline constexpr int kTerrainContype = 2;
 inline constexpr int kTerrainConaffinity = 1;
+// Geom groups: terrain (plane, boxes) in 0, robot geoms in 1, so mj_ray can skip the robot with
+// geomgroup = {1, 0, 0, 0, 0, 0} (both groups are drawn by MuJoCo's default visual options).
+inline constexpr int kTerrainGeomGroup = 0;
+inline constexpr int kRobotGeomGroup = 1;
 
 // A static box of the terrain: centre and full extents in metres, yaw about z in radians.
 struct TerrainBox {

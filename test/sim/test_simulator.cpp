@@ -181,7 +181,9 @@ TEST(Simulator, TiltIsAFall) {
 }
 
 TEST(Simulator, PushesMoveTheBaseAtTheirTime) {
-  const auto sc = parseScenario(std::string(kFlat) + "pushes: [{at_s: 0.5, force_n: [0, 150, 0], duration_s: 0.2}]\n");
+  // Yawed by 90 deg so that the base and world frames differ for the twist checks below.
+  const auto sc = parseScenario(std::string(kFlat) + "start: {x: 0, y: 0, yaw_deg: 90}\n"
+                                "pushes: [{at_s: 0.5, force_n: [0, 150, 0], duration_s: 0.2}]\n");
   Simulator sim(description(), sc, SimOptions{});
   std::int64_t cmd_seq = 0;
   standFor(&sim, 200, &cmd_seq);  // to 0.5 s
@@ -192,6 +194,17 @@ TEST(Simulator, PushesMoveTheBaseAtTheirTime) {
   EXPECT_GT(sim.state().base_lin_vel[1], 0.02);
   EXPECT_GT(sim.state().base_pos[1], y0);
   EXPECT_EQ(sim.data()->xfrc_applied[6 * sim.model().index().base_body + 1], 150.0);
+  // Frames of the twist: base_ang_vel is in the base frame (the gyro at the base origin agrees),
+  // base_lin_vel in the world frame (the position's rate over one tick agrees).
+  const auto before = sim.state();
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(before.base_ang_vel[a], before.imu_gyro[a], 1e-9);
+  // The tilting part (x, y) is what differs between frames at 90 deg yaw.
+  EXPECT_GT(std::hypot(before.base_ang_vel[0], before.base_ang_vel[1]), 1e-3);
+  standFor(&sim, 1, &cmd_seq);
+  for (int a = 0; a < 3; ++a) {
+    const double rate = (sim.state().base_pos[a] - before.base_pos[a]) / sim.period();
+    EXPECT_NEAR(rate, 0.5 * (before.base_lin_vel[a] + sim.state().base_lin_vel[a]), 2e-3) << a;
+  }
   standFor(&sim, 4, &cmd_seq);
   EXPECT_EQ(sim.data()->xfrc_applied[6 * sim.model().index().base_body + 1], 0.0);
 }

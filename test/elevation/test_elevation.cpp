@@ -134,24 +134,26 @@ TEST(TerrainProcessor, HolesAreFilledByAMembraneThatReproducesPlanes) {
   ElevationMap map(GridSpec{2.0, 2.0, 0.02}, FusionParams{});
   std::vector<Eigen::Vector3f> pts;
   auto plane = [](double x, double y) { return 0.1 + 0.05 * x - 0.03 * y; };
-  for (double x = -0.99; x < 1.0; x += 0.02)
-    for (double y = -0.99; y < 1.0; y += 0.02)
-      if (!(std::abs(x - 0.2) < 0.25 && std::abs(y + 0.1) < 0.15))  // a hole
+  for (int r = 0; r < map.rows(); ++r)
+    for (int c = 0; c < map.cols(); ++c) {  // one point at every cell centre but in the hole
+      const double x = map.originX() + c * map.resolution(), y = map.originY() + r * map.resolution();
+      if (!(std::abs(x - 0.2) < 0.25 && std::abs(y + 0.1) < 0.15))
         pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(plane(x, y)));
+    }
   map.fuse(pts, Eigen::Vector3d(0, 0, 1), 0.0);
   TerrainProcessor proc;
   const auto snap = proc.process(map, 0.0, 0.0, 0.0, 0.0);
-  EXPECT_LT(snap->knownFraction(), 0.95);
+  EXPECT_NEAR(snap->knownFraction(), 1.0 - 25.0 * 15.0 / (100.0 * 100.0), 0.01);  // the hole is 25 x 15 cells
   double worst = 0.0;
   for (int r = 0; r < snap->rows; ++r)
     for (int c = 0; c < snap->cols; ++c) {
       if (snap->known[snap->index(r, c)]) continue;
       const double x = snap->origin_x + c * snap->resolution, y = snap->origin_y + r * snap->resolution;
+      if (!(std::abs(x - 0.2) < 0.25 && std::abs(y + 0.1) < 0.15)) continue;  // unseen border cells: nearest value
       worst = std::max(worst, std::abs(snap->filled[snap->index(r, c)] - plane(x, y)));
     }
-  // A harmonic membrane reproduces a plane exactly; the weak pull towards the ground height
-  // (unknown_ground_weight) bends it by a few millimetres in a hole this size.
-  EXPECT_LT(worst, 0.005) << "harmonic fill of a plane's hole should stay on the plane";
+  // A harmonic membrane reproduces a plane (up to the float storage of the heights).
+  EXPECT_LT(worst, 1e-4) << "harmonic fill of a plane's hole should stay on the plane";
 }
 
 TEST(ElevationMap, RecenterKeepsWorldHeightsAndSkipsBadPoints) {

@@ -5,6 +5,7 @@
 namespace stride::bench {
 
 int runPlanner(int argc, char** argv);
+int runPerception(int argc, char** argv);
 
 struct Subcommand {
   const char* name;

@@ -9,6 +9,7 @@
 namespace {
 const stride::bench::Subcommand kSubcommands[] = {
     {"planner", "trajectory optimizer on the benchmark tasks (tools/bench/cases)", stride::bench::runPlanner},
+    {"perception", "perception update per 6 Hz cycle on simulated depth of a stepping course", stride::bench::runPerception},
 };
 
 int usage() {

@@ -28,33 +28,56 @@ TerrainProcessor::~TerrainProcessor() = default;
 
 namespace {
 
-// Harmonic fill of unknown cells: minimise sum over neighbour pairs (h_i - h_j)^2 plus a weak
-// pull w (h_i - ground)^2 on unknown cells, known cells fixed. Holes get a smooth membrane
-// spanning their rim; regions never seen relax to the ground height. One sparse SPD solve.
-// Only unknown cells within band_cells of a measured cell are solved for; farther cells are set
-// to the ground height and act as a fixed rim, which keeps the solve small (a 4 m map is mostly
-// unseen at start-up) and the result continuous.
-void fillUnknown(const TerrainSnapshot& s, double ground, double w, double band_cells, TerrainProcessor::Impl* impl,
+// Unknown cells in two kinds. Holes (unknown components that do not touch the map border and
+// are at most max_hole_cells large: occlusion shadows, dropouts) get a harmonic membrane spanning
+// their rim: minimise sum over neighbour pairs (h_i - h_j)^2 with measured cells fixed, plus a
+// weak pull w (h_i - ground)^2; one small sparse SPD solve (CHOLMOD) for all holes. Everything
+// else unseen takes the height of the nearest measured cell (the terrain continues as seen), or
+// the ground height when nothing is measured. Solving the whole unseen map instead costs a
+// factorization of tens of thousands of unknowns per cycle (~250 ms here).
+void fillUnknown(const TerrainSnapshot& s, double ground, double w, int max_hole_cells, TerrainProcessor::Impl* impl,
                  std::vector<float>* out) {
   const int R = s.rows, C = s.cols;
+  *out = s.raw;
+  cv::Mat unknown_mask(R, C, CV_8U);
+  int known_count = 0;
+  for (int r = 0; r < R; ++r)
+    for (int c = 0; c < C; ++c) {
+      const bool k = s.known[s.index(r, c)] != 0;
+      unknown_mask.at<uint8_t>(r, c) = k ? 0 : 255;
+      known_count += k ? 1 : 0;
+    }
+  if (known_count == 0) {
+    std::fill(out->begin(), out->end(), static_cast<float>(ground));
+    return;
+  }
+  cv::Mat labels, stats, centroids;
+  const int ncomp = cv::connectedComponentsWithStats(unknown_mask, labels, stats, centroids, 4, CV_32S);
+  std::vector<uint8_t> is_hole(static_cast<size_t>(ncomp), 0);
+  for (int l = 1; l < ncomp; ++l) {
+    const int x = stats.at<int>(l, cv::CC_STAT_LEFT), y = stats.at<int>(l, cv::CC_STAT_TOP);
+    const int wdt = stats.at<int>(l, cv::CC_STAT_WIDTH), hgt = stats.at<int>(l, cv::CC_STAT_HEIGHT);
+    const bool touches_border = x == 0 || y == 0 || x + wdt == C || y + hgt == R;
+    is_hole[static_cast<size_t>(l)] = !touches_border && stats.at<int>(l, cv::CC_STAT_AREA) <= max_hole_cells;
+  }
+  // Nearest measured cell for the unseen regions.
+  cv::Mat dist, nearest;
+  cv::distanceTransform(unknown_mask, dist, nearest, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_PIXEL);
+  std::vector<float> label_height(static_cast<size_t>(known_count + 1), static_cast<float>(ground));
+  for (int r = 0; r < R; ++r)
+    for (int c = 0; c < C; ++c)
+      if (s.known[s.index(r, c)]) label_height[static_cast<size_t>(nearest.at<int>(r, c))] = s.raw[s.index(r, c)];
   auto& uidx = impl->unknown_index;
   uidx.assign(static_cast<size_t>(R) * static_cast<size_t>(C), -1);
-  *out = s.raw;
-  // Distance (cells) of every cell to the nearest measured one.
-  cv::Mat unknown_mask(R, C, CV_8U);
-  for (int r = 0; r < R; ++r)
-    for (int c = 0; c < C; ++c) unknown_mask.at<uint8_t>(r, c) = s.known[s.index(r, c)] ? 0 : 255;
-  cv::Mat dist;
-  cv::distanceTransform(unknown_mask, dist, cv::DIST_L2, 3);
   int n = 0;
   for (int r = 0; r < R; ++r)
     for (int c = 0; c < C; ++c) {
       const size_t i = s.index(r, c);
       if (s.known[i]) continue;
-      if (dist.at<float>(r, c) <= band_cells) {
+      if (is_hole[static_cast<size_t>(labels.at<int>(r, c))]) {
         uidx[i] = n++;
       } else {
-        (*out)[i] = static_cast<float>(ground);
+        (*out)[i] = label_height[static_cast<size_t>(nearest.at<int>(r, c))];
       }
     }
   if (n == 0) return;
@@ -76,7 +99,7 @@ void fillUnknown(const TerrainSnapshot& s, double ground, double w, double band_
         if (uidx[j] >= 0) {
           if (uidx[j] > u) trip.emplace_back(uidx[j], u, -1.0);  // lower triangle only
         } else {
-          b[u] += (*out)[j];  // a measured cell, or a far cell fixed at the ground height
+          b[u] += (*out)[j];  // the hole's rim: measured cells
         }
       }
       trip.emplace_back(u, u, diag);
@@ -86,10 +109,11 @@ void fillUnknown(const TerrainSnapshot& s, double ground, double w, double band_
   A.setFromTriplets(trip.begin(), trip.end());
   impl->solver.compute(A.selfadjointView<Eigen::Lower>());
   Eigen::VectorXd x;
-  if (impl->solver.info() == Eigen::Success) x = impl->solver.solve(b);
+  const bool ok = impl->solver.info() == Eigen::Success;
+  if (ok) x = impl->solver.solve(b);
   for (size_t i = 0; i < uidx.size(); ++i) {
     if (uidx[i] < 0) continue;
-    const double v = (impl->solver.info() == Eigen::Success) ? x[uidx[i]] : ground;
+    const double v = ok ? x[uidx[i]] : ground;
     (*out)[i] = static_cast<float>(std::isfinite(v) ? v : ground);
   }
 }
@@ -136,7 +160,8 @@ std::shared_ptr<const TerrainSnapshot> TerrainProcessor::process(const Elevation
       s.raw[i] = std::numeric_limits<float>::quiet_NaN();
     }
   }
-  fillUnknown(s, ground_height, params_.unknown_ground_weight, params_.fill_band_m / s.resolution, impl_.get(), &s.filled);
+  fillUnknown(s, ground_height, params_.unknown_ground_weight,
+              static_cast<int>(params_.max_hole_area_m2 / (s.resolution * s.resolution)), impl_.get(), &s.filled);
 
   const cv::Mat filled(s.rows, s.cols, CV_32F, s.filled.data());
   s.smooth.resize(n);

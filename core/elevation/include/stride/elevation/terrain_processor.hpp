@@ -22,8 +22,9 @@ struct TerrainFeature {
 struct ProcessParams {
   double smooth_sigma_m = 0.04;      // Gaussian smoothing of the filled map
   double slope_cost_weight = 1.0;    // cost = weight * |grad h_smooth| (dimensionless slope)
-  double unknown_ground_weight = 1e-3;  // pull of unknown cells towards the ground height
-  double fill_band_m = 0.3;          // unknown cells farther than this from a measured one: ground height
+  double unknown_ground_weight = 0.0;  // pull of hole cells towards the ground height (0: pure membrane)
+  double max_hole_area_m2 = 0.5;     // unknown regions up to this size inside the map are holes
+                                     // (membrane fill); the rest takes the nearest measured height
   double edge_min_step_m = 0.04;     // a height change at least this large across 2 cells is an edge
   double edge_min_length_m = 0.25;   // shorter edge segments are discarded
   double edge_probe_m = 0.08;        // dz is measured this far either side of the edge

@@ -556,6 +556,14 @@ int main(int argc, char** argv) {
     j["fell_time_s"] = sim.fall().fell ? nlohmann::json(sim.fall().time_s) : nlohmann::json(nullptr);
     j["final_base"] = {{"x", st.base_pos[0]}, {"y", st.base_pos[1]}, {"z", st.base_pos[2]}, {"yaw_deg", yaw * 180 / M_PI}};
     j["distance_m"] = std::hypot(st.base_pos[0] - scenario.start.x, st.base_pos[1] - scenario.start.y);
+    // How far the final base is from where the scenario wants it (null without a goal).
+    if (const auto goal = stride::scenario::finalGoal(scenario)) {
+      j["goal_distance_m"] = std::hypot(st.base_pos[0] - goal->x, st.base_pos[1] - goal->y);
+      j["goal_yaw_error_deg"] = std::remainder(yaw * 180 / M_PI - goal->yaw_deg, 360.0);
+    } else {
+      j["goal_distance_m"] = nullptr;
+      j["goal_yaw_error_deg"] = nullptr;
+    }
     j["noise"] = args.noise && scenario.noise.enabled;
     j["frames_rendered"] = frames;
     if (depth) depth->stop();

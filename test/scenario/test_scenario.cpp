@@ -79,6 +79,22 @@ TEST(Scenario, FieldsOfTheDesignExample) {
   EXPECT_FALSE(wp.goal.has_value());
 }
 
+TEST(Scenario, GoalInForceOverTime) {
+  const Scenario wp = loadScenarioFile(scenarioPath("flat_waypoints.yaml"));
+  EXPECT_DOUBLE_EQ(goalAt(wp, 0.0)->x, 1.5);
+  EXPECT_DOUBLE_EQ(goalAt(wp, 6.0)->y, 0.0);   // at_s itself still counts for that waypoint
+  EXPECT_DOUBLE_EQ(goalAt(wp, 6.01)->y, 1.0);
+  EXPECT_DOUBLE_EQ(goalAt(wp, 19.0)->yaw_deg, 90.0);
+  EXPECT_DOUBLE_EQ(goalAt(wp, 100.0)->x, 2.5);
+  EXPECT_DOUBLE_EQ(finalGoal(wp)->x, 2.5);
+  const Scenario g = loadScenarioFile(scenarioPath("flat_goal_3m.yaml"));
+  EXPECT_DOUBLE_EQ(goalAt(g, 7.0)->x, 3.0);
+  EXPECT_DOUBLE_EQ(finalGoal(g)->x, 3.0);
+  const Scenario none = loadScenarioFile(scenarioPath("stand.yaml"));
+  EXPECT_FALSE(goalAt(none, 1.0).has_value());
+  EXPECT_FALSE(finalGoal(none).has_value());
+}
+
 TEST(Scenario, YawedBoxHeightQuery) {
   const Scenario s = parseScenario(std::string(kMinimal) +
                                    "terrain:\n  - {type: box, center: [0, 0, 0.05], size: [2.0, 0.2, 0.1], yaw_deg: 90}\n"

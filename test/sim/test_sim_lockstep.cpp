@@ -108,6 +108,7 @@ TEST(SimLockstep, StandsHoldsAPushAndRepeatsToTheLastBit) {
   EXPECT_EQ(j["commands_rejected"], 0);
   EXPECT_EQ(j["watchdog_trips"], 0);
   EXPECT_EQ(j["pushes_applied"], 1);
+  EXPECT_TRUE(j["goal_distance_m"].is_null());
   EXPECT_EQ(j["noise"], true);
   // Depth at 6 Hz of sim time: front at ticks 0, 67, 134, 200, ... 1800 (28 frames), rear one
   // tick later (27 within 4.5 s).
@@ -198,6 +199,7 @@ TEST(SimRender, WritesPngFramesHeadless) {
                              "--render-every", "0.1", "--render-size", "320x240"});
   ASSERT_EQ(r.sim_rc, 0);
   EXPECT_EQ(r.sim["frames_rendered"], 3);
+  EXPECT_NEAR(r.sim["goal_distance_m"].get<double>(), 3.0, 0.05);  // step_up's goal is 3 m ahead
   for (const char* f : {"frame_000000.png", "frame_000040.png", "frame_000080.png"}) {
     const auto p = std::filesystem::path(dir) / f;
     ASSERT_TRUE(std::filesystem::exists(p)) << p;

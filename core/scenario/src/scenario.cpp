@@ -403,6 +403,20 @@ Scenario loadScenarioFile(const std::string& path) {
   return parseScenario(text.str(), path);
 }
 
+std::optional<Pose2> goalAt(const Scenario& s, double t) {
+  if (s.goal) return s.goal;
+  for (const Waypoint& w : s.waypoints)
+    if (w.at_s >= t) return w.pose;
+  if (!s.waypoints.empty()) return s.waypoints.back().pose;
+  return std::nullopt;
+}
+
+std::optional<Pose2> finalGoal(const Scenario& s) {
+  if (s.goal) return s.goal;
+  if (!s.waypoints.empty()) return s.waypoints.back().pose;
+  return std::nullopt;
+}
+
 double terrainHeight(const std::vector<Box>& boxes, double x, double y) {
   double h = 0.0;
   for (const Box& b : boxes) {

@@ -104,6 +104,12 @@ struct Scenario {
   BaseMotion base_motion;
 };
 
+// The goal in force at sim time t: `goal` if given; with waypoints, the first one whose at_s is
+// not yet past (at_s >= t), the last one after that; nullopt without either.
+std::optional<Pose2> goalAt(const Scenario& s, double t);
+// Where the scenario wants the robot in the end: `goal` or the last waypoint.
+std::optional<Pose2> finalGoal(const Scenario& s);
+
 Scenario loadScenarioFile(const std::string& path);
 Scenario parseScenario(const std::string& yaml_text, const std::string& source_name = "<string>");
 

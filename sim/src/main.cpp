@@ -9,7 +9,7 @@
 //   realtime  free-running at 400 Hz on the steady clock with absolute deadlines; the newest
 //             valid command is applied while it is fresh (--watchdog-ms), damping otherwise.
 //
-// The last stdout line is one JSON object with what was measured (see printSummary).
+// The last stdout line is one JSON object with what was measured (fields: sim/README.md).
 
 #include "renderer.hpp"
 #include "simulator.hpp"
@@ -490,8 +490,8 @@ int main(int argc, char** argv) {
         publishState();
       }
     } else {
-      // Realtime: absolute deadlines on the steady clock; late ticks are counted and the grid
-      // re-anchored instead of bursting to catch up.
+      // Realtime: releases on an absolute grid of the steady clock (the LCM socket is served
+      // with select() until each release).
       const auto period = std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(sim.period()));
       const auto watchdog = std::chrono::duration_cast<SteadyClock::duration>(
           std::chrono::duration<double>(args.watchdog_ms * 1e-3));
@@ -514,10 +514,13 @@ int main(int argc, char** argv) {
         if (sim.dampingHeld()) ++damping_ticks;
         sim.tick();
         publishState();
+        // A tick that ends after the next release is an overrun; more than a period late, the
+        // grid is re-anchored (skip ahead) rather than bursting ticks to catch up.
         deadline += period;
-        if (SteadyClock::now() > deadline + period) {
+        const auto end = SteadyClock::now();
+        if (end > deadline) {
           ++overruns;
-          deadline = SteadyClock::now() + period;
+          if (end > deadline + period) deadline = end;
         }
       }
     }

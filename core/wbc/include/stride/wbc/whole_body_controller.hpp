@@ -37,6 +37,11 @@ class WholeBodyController {
   const WbcOutput& extractOutput();
 
   const ControllerModel& model() const { return *model_; }
+  // Sets the model to a state (e.g. to read the feet before the first reference). No allocation.
+  const ControllerModel& updateModel(const WbcState& state) {
+    model_->update(state);
+    return *model_;
+  }
   const ContactLogic& contacts() const { return contacts_; }
   const WbcReference& effectiveReference() const { return ref_; }  // after contact regain
   const WbcGains& gains() const { return gains_; }

@@ -1,0 +1,36 @@
+#pragma once
+// The onboard runtime as one object: HAL (LCM), runtime clock, the WBC loop on its own thread,
+// periodic tasks (telemetry; MPC and perception join here), and the run summary.
+//
+// Thread structure (priorities in real time, SCHED_FIFO where permitted):
+//   wbc         400 Hz, released by each state (lockstep) or 2.5 ms deadlines     prio 80
+//   mpc         f Hz PeriodicTask on the runtime clock (next issue)                prio 60
+//   perception  6 Hz PeriodicTask on the runtime clock (next issue)                prio 40
+//   telemetry   1 Hz PeriodicTask: timing_stats_t / timing_samples_t on LCM        default
+
+#include <stride/runtime/clock.hpp>
+#include <stride/runtime/wbc_loop.hpp>
+#include <stride/scenario/scenario.hpp>
+#include <stride/wbc/types.hpp>
+
+#include <string>
+
+namespace stride::runtime {
+
+struct OnboardConfig {
+  std::string scenario_path;
+  scenario::Scenario scenario;
+  bool lockstep = true;
+  std::string lcm_url;
+  double duration_s = 0.0;          // 0: the scenario's
+  double stand_up_s = 1.0;
+  double settle_extra_s = 1.0;      // errors count from stand-up end + this
+  WbcLoopOptions loop;
+  wbc::WbcGains gains;
+  double telemetry_period_s = 1.0;
+};
+
+// Runs until the duration or the end of the state stream; returns the summary as one JSON line.
+std::string runOnboard(const OnboardConfig& config);
+
+}  // namespace stride::runtime

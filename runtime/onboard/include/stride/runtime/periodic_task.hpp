@@ -1,0 +1,58 @@
+#pragma once
+// A thread released periodically on the runtime clock: in lockstep on sim time (the WBC loop
+// advances the clock with each state), in real time on absolute steady-clock deadlines with
+// overruns counted and skipped ahead. The MPC (rate f) and perception (6 Hz) threads are
+// PeriodicTasks; so is telemetry. Per-release timing goes to a TimingRecorder without allocation.
+
+#include <stride/runtime/clock.hpp>
+#include <stride/runtime/timing_recorder.hpp>
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <thread>
+
+namespace stride::runtime {
+
+struct TaskOptions {
+  std::string name;
+  Nanos period = 0;
+  Nanos first_release = 0;   // runtime time of release 0
+  int rt_priority = 0;       // SCHED_FIFO priority in real time (0: leave the default policy)
+  int cpu = -1;              // affinity, -1: none
+};
+
+class PeriodicTask {
+ public:
+  // fn(release_time) runs once per release on the task's own thread.
+  PeriodicTask(const TaskOptions& options, RuntimeClock* clock, std::function<void(Nanos)> fn);
+  ~PeriodicTask();
+  PeriodicTask(const PeriodicTask&) = delete;
+  PeriodicTask& operator=(const PeriodicTask&) = delete;
+
+  void start();
+  // Stops after the current release (the clock must be stopped too, or advance, to wake it).
+  void stopAndJoin();
+
+  TimingRecorder& timing() { return timing_; }
+  std::int64_t releases() const { return releases_.load(); }
+  std::int64_t overrunsSkipped() const { return skipped_.load(); }
+  bool rtPriorityApplied() const { return rt_applied_.load(); }
+
+ private:
+  void run();
+  TaskOptions options_;
+  RuntimeClock* clock_;
+  std::function<void(Nanos)> fn_;
+  TimingRecorder timing_;
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::int64_t> releases_{0}, skipped_{0};
+  std::atomic<bool> rt_applied_{false};
+};
+
+// Best effort: SCHED_FIFO at `priority` and CPU affinity for the calling thread. Returns whether
+// the priority was applied (false without the permission; the caller warns and goes on).
+bool applyRealtimeScheduling(int priority, int cpu);
+
+}  // namespace stride::runtime

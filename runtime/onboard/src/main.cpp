@@ -1,0 +1,96 @@
+// stride_onboard: the onboard runtime process. Speaks the HAL over LCM with stride_sim (lockstep)
+// or a robot driver (real time), tracks a stand posture or the scenario's scripted base motion
+// with the whole-body controller, and prints one JSON summary as the last stdout line.
+
+#include <stride/runtime/lcm_hal.hpp>
+#include <stride/runtime/onboard.hpp>
+
+#include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <iostream>
+#include <string>
+
+namespace {
+
+const char* kUsage =
+    "usage: stride_onboard --scenario FILE [options]\n"
+    "  --gait stand|walk|trot|lmtr  overrides the scenario's gait (only stand is implemented yet)\n"
+    "  --mode lockstep|realtime     lockstep (default): one tick per state, sim time as the clock\n"
+    "  --duration S                 runtime seconds to run (default: the scenario's duration_s)\n"
+    "  --lcm-url URL                default udpm://239.255.76.67:7667?ttl=0\n"
+    "  --stand-up-s S               stand-up (min-jerk to the nominal height) duration (default 1)\n"
+    "  --startup-timeout-s S        wait for the first state (default 30)\n"
+    "  --stream-end-timeout-s S     lockstep: no state this long ends the run (default 2)\n"
+    "  --watchdog-ms MS             real time: no fresh state this long -> damping (default 10)\n"
+    "  --stop-commands-at S         fault injection: stop sending commands at runtime time S\n";
+
+[[noreturn]] void usageError(const std::string& msg) {
+  std::cerr << "stride_onboard: " << msg << "\n" << kUsage;
+  std::exit(2);
+}
+
+double number(const std::string& opt, const std::string& v, double lo, double hi) {
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || !std::isfinite(d)) usageError(opt + ": '" + v + "' is not a number");
+  if (d < lo || d > hi) usageError(opt + ": " + v + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return d;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace stride::runtime;
+  OnboardConfig cfg;
+  cfg.lcm_url = kDefaultLcmUrl;
+  std::string gait;
+  for (int i = 1; i < argc; ++i) {
+    const std::string opt = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usageError(opt + " needs a value");
+      return argv[++i];
+    };
+    if (opt == "--help" || opt == "-h") {
+      std::cout << kUsage;
+      return 0;
+    } else if (opt == "--scenario") cfg.scenario_path = value();
+    else if (opt == "--gait") gait = value();
+    else if (opt == "--mode") {
+      const std::string m = value();
+      if (m != "lockstep" && m != "realtime") usageError("--mode must be lockstep or realtime");
+      cfg.lockstep = m == "lockstep";
+    } else if (opt == "--duration") cfg.duration_s = number(opt, value(), 0.0025, 1e6);
+    else if (opt == "--lcm-url") cfg.lcm_url = value();
+    else if (opt == "--stand-up-s") cfg.stand_up_s = number(opt, value(), 0.01, 60);
+    else if (opt == "--startup-timeout-s") cfg.loop.startup_timeout = fromSeconds(number(opt, value(), 0.01, 1e5));
+    else if (opt == "--stream-end-timeout-s") cfg.loop.stream_end_timeout = fromSeconds(number(opt, value(), 0.01, 1e5));
+    else if (opt == "--watchdog-ms") cfg.loop.watchdog = fromSeconds(number(opt, value(), 1, 1e6) * 1e-3);
+    else if (opt == "--stop-commands-at") cfg.loop.stop_commands_after_s = number(opt, value(), 0, 1e6);
+    else usageError("unknown option '" + opt + "'");
+  }
+  if (cfg.scenario_path.empty()) usageError("--scenario FILE is required");
+  try {
+    cfg.scenario = stride::scenario::loadScenarioFile(cfg.scenario_path);
+  } catch (const std::exception& e) {
+    std::cerr << "stride_onboard: " << e.what() << "\n";
+    return 3;
+  }
+  try {
+    const stride::scenario::Gait g = gait.empty() ? cfg.scenario.gait : stride::scenario::parseGait(gait);
+    if (g != stride::scenario::Gait::Stand) {
+      std::cerr << "stride_onboard: gait '" << stride::scenario::gaitName(g)
+                << "' is not implemented yet (the MPC comes next); only 'stand' runs\n";
+      return 5;
+    }
+  } catch (const std::exception& e) {
+    usageError(std::string("--gait: ") + e.what());
+  }
+  try {
+    std::cout << runOnboard(cfg) << std::endl;
+  } catch (const std::exception& e) {
+    std::cerr << "stride_onboard: " << e.what() << "\n";
+    return 4;
+  }
+  return 0;
+}

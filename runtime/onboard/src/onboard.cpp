@@ -1,0 +1,139 @@
+#include "stride/runtime/onboard.hpp"
+
+#include <stride/runtime/lcm_hal.hpp>
+#include <stride/runtime/periodic_task.hpp>
+#include <stride/runtime/telemetry.hpp>
+#include <stride/wbc/controller_model.hpp>
+#include <stride/wbc/whole_body_controller.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <thread>
+
+namespace stride::runtime {
+namespace {
+
+template <typename T>
+nlohmann::json percentiles(std::vector<T> v) {
+  nlohmann::json j;
+  if (v.empty()) {
+    j["p50"] = 0;
+    j["p99"] = 0;
+    j["max"] = 0;
+    return j;
+  }
+  std::sort(v.begin(), v.end());
+  auto rank = [&](double q) {
+    const size_t k = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())));
+    return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
+  };
+  j["p50"] = rank(0.5);
+  j["p99"] = rank(0.99);
+  j["max"] = v.back();
+  return j;
+}
+
+std::string hex64(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+}  // namespace
+
+std::string runOnboard(const OnboardConfig& config) {
+  const auto description =
+      robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath());
+  std::unique_ptr<RuntimeClock> clock;
+  if (config.lockstep) clock = std::make_unique<LockstepClock>();
+  else clock = std::make_unique<SteadyClock>();
+
+  FrameCheckOptions checks;
+  checks.strict_sequence = config.lockstep;
+  LcmHal hal(config.lcm_url, checks, clock.get());
+
+  wbc::WholeBodyController controller(description, wbc::ControllerModel::build(description), config.gains,
+                                      toSeconds(config.loop.period));
+  wbc::StandMotion motion;
+  motion.stand_up_duration_s = config.stand_up_s;
+  const scenario::BaseMotion& bm = config.scenario.base_motion;
+  if (bm.type == scenario::BaseMotion::Type::Sway) {
+    motion.sway.lateral_amplitude_m = bm.lateral_m;
+    motion.sway.yaw_amplitude_rad = bm.yaw_deg * M_PI / 180.0;
+    motion.sway.pitch_amplitude_rad = bm.pitch_deg * M_PI / 180.0;
+    motion.sway.height_amplitude_m = bm.height_m;
+    motion.sway.frequency_hz = bm.freq_hz;
+    // Not before the stand-up has finished.
+    motion.sway.start_time_s = std::max(bm.start_s, config.stand_up_s);
+    motion.sway.duration_s = bm.duration_s;
+  }
+  StandReferenceSource reference(description, motion);
+
+  WbcLoopOptions loop = config.loop;
+  loop.duration_s = config.duration_s > 0 ? config.duration_s : config.scenario.duration_s;
+  loop.settle_s = config.stand_up_s + config.settle_extra_s;
+  WbcLoop wbc_loop(loop, &hal, clock.get(), &controller, &reference);
+
+  TimingPublisher publisher(config.lcm_url, clock.get());
+  std::int64_t wbc_overruns = 0;
+  publisher.add(ThreadTimingInfo{&wbc_loop.timing(), false, false, loop.cpu, &wbc_overruns});
+  TaskOptions telemetry_options;
+  telemetry_options.name = "telemetry";
+  telemetry_options.period = fromSeconds(config.telemetry_period_s);
+  telemetry_options.first_release = telemetry_options.period;
+  PeriodicTask telemetry(telemetry_options, clock.get(), [&](Nanos) { publisher.publishWindow(); });
+  telemetry.start();
+
+  std::thread wbc_thread([&] { wbc_loop.run(); });
+  wbc_thread.join();
+  clock->stop();
+  telemetry.stopAndJoin();
+  const WbcLoopStats& st = wbc_loop.stats();
+  wbc_overruns = st.overruns_skipped;
+  publisher.publishWindow();
+
+  nlohmann::json j;
+  j["mode"] = config.lockstep ? "lockstep" : "realtime";
+  j["scenario"] = config.scenario.name;
+  j["ticks"] = st.ticks;
+  j["first_time_s"] = st.first_time_s;
+  j["last_time_s"] = st.last_time_s;
+  j["commands"] = st.commands;
+  j["damping_commands"] = st.damping_commands;
+  j["wbc_ms"] = percentiles(st.exec_ms);
+  j["wbc_qp_iterations"] = percentiles(st.qp_iterations);
+  j["deadline_misses"] = st.deadline_misses;
+  j["overruns_skipped"] = st.overruns_skipped;
+  j["stale_ticks"] = st.stale_ticks;
+  j["watchdog_trips"] = st.watchdog_trips;
+  j["failed_solves"] = st.failed_solves;
+  j["fallbacks"] = st.fallbacks;
+  j["regain_events"] = st.regain_events;
+  const HalCounters& hc = hal.counters();
+  nlohmann::json rej = nlohmann::json::object();
+  for (int r = 0; r < kNumRejectReasons; ++r) rej[rejectReasonName(static_cast<RejectReason>(r))] = hc.rejected[static_cast<size_t>(r)];
+  j["states_accepted"] = hc.accepted;
+  j["states_rejected"] = hc.rejectedTotal();
+  j["states_rejected_by_reason"] = rej;
+  j["seq_gaps"] = hc.seq_gaps;
+  j["commands_sent"] = hc.commands_sent;
+  const double n = static_cast<double>(std::max<std::int64_t>(1, st.tracked_samples));
+  j["tracked_from_s"] = loop.settle_s;
+  j["tracked_samples"] = st.tracked_samples;
+  j["base_pos_rmse_m"] = std::sqrt(st.pos_sq_sum / n);
+  j["base_rot_rmse_deg"] = std::sqrt(st.rot_sq_sum / n);
+  j["base_pos_max_err_m"] = st.pos_err_max;
+  j["base_rot_max_err_deg"] = st.rot_err_max_deg;
+  j["max_speed_mps"] = st.max_speed_xy;
+  j["max_joint_speed_last_s"] = st.max_joint_speed_last_s;
+  j["rt_priority"] = st.rt_priority;
+  j["memory_locked"] = st.memory_locked;
+  j["timing_messages"] = publisher.messagesPublished();
+  j["command_digest"] = hex64(st.command_digest);
+  return j.dump();
+}
+
+}  // namespace stride::runtime

@@ -1,0 +1,69 @@
+#include "stride/runtime/periodic_task.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+
+#include <limits>
+
+namespace stride::runtime {
+
+bool applyRealtimeScheduling(int priority, int cpu) {
+  if (cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+  }
+  if (priority <= 0) return false;
+  sched_param sp{};
+  sp.sched_priority = priority;
+  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+}
+
+PeriodicTask::PeriodicTask(const TaskOptions& options, RuntimeClock* clock, std::function<void(Nanos)> fn)
+    : options_(options), clock_(clock), fn_(std::move(fn)),
+      timing_(options.name, static_cast<double>(options.period) * 1e-6, 4096) {}
+
+PeriodicTask::~PeriodicTask() { stopAndJoin(); }
+
+void PeriodicTask::start() { thread_ = std::thread(&PeriodicTask::run, this); }
+
+void PeriodicTask::stopAndJoin() {
+  stop_.store(true);
+  if (thread_.joinable()) thread_.join();
+}
+
+void PeriodicTask::run() {
+  if (!clock_->lockstep()) rt_applied_.store(applyRealtimeScheduling(options_.rt_priority, options_.cpu));
+  Nanos release = options_.first_release;
+  const Nanos start_mono = monotonicNow();
+  std::int64_t tick = 0;
+  while (!stop_.load()) {
+    if (!clock_->sleepUntil(release) || stop_.load()) break;
+    const Nanos begin = monotonicNow();
+    const Nanos late = clock_->lockstep() ? 0 : clock_->now() - release;
+    fn_(release);
+    const Nanos end = monotonicNow();
+    TickSample s;
+    s.tick = tick++;
+    s.release_ms = static_cast<double>(begin - start_mono) * 1e-6;
+    s.lateness_ms = static_cast<double>(late) * 1e-6;
+    s.exec_ms = static_cast<double>(end - begin) * 1e-6;
+    s.missed = !clock_->lockstep() && clock_->now() > release + options_.period;
+    s.plan_age_ms = std::numeric_limits<double>::quiet_NaN();
+    release += options_.period;
+    if (!clock_->lockstep()) {
+      // Skip releases that already passed instead of bursting to catch up.
+      const Nanos now = clock_->now();
+      while (release <= now) {
+        release += options_.period;
+        ++s.skipped;
+      }
+      skipped_.fetch_add(s.skipped);
+    }
+    timing_.record(s);
+    releases_.fetch_add(1);
+  }
+}
+
+}  // namespace stride::runtime

@@ -1,0 +1,181 @@
+// Scenario runs through stride_sil: standing, a scripted sway, a push, determinism, faults, and
+// the command line's errors. Each run is a few seconds of wall time.
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+namespace {
+
+struct SilRun {
+  int rc = -1;
+  std::string out;
+  nlohmann::json report;
+};
+
+std::string bin() { return std::string(STRIDE_BINARY_DIR) + "/bin/stride_sil"; }
+std::string scenario(const std::string& name) { return std::string(STRIDE_SOURCE_DIR) + "/scenarios/" + name; }
+
+// Runs stride_sil in a private network namespace when this process may make one (root), so the
+// LCM traffic stays on a loopback of its own; otherwise as is (tools/test.sh already made one).
+SilRun sil(const std::string& args) {
+  static const bool can_unshare = std::system("unshare -n true > /dev/null 2>&1") == 0;
+  const std::string inner = bin() + " " + args + " 2>&1";
+  const std::string cmd =
+      can_unshare ? "unshare -n bash -c 'ip link set lo up; ip route add 224.0.0.0/4 dev lo; " + inner + "'" : inner;
+  SilRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  while (fgets(buf.data(), static_cast<int>(buf.size()), p)) r.out += buf.data();
+  const int st = pclose(p);
+  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  // The report is the last line that starts with '{'.
+  size_t start = r.out.rfind("\n{");
+  start = start == std::string::npos ? (r.out.rfind('{', 0) == 0 ? 0 : std::string::npos) : start + 1;
+  if (start != std::string::npos) {
+    try {
+      r.report = nlohmann::json::parse(r.out.substr(start));
+    } catch (...) {
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST(Sil, StandsTenSecondsOnTheReference) {
+  const SilRun r = sil("--scenario " + scenario("stand.yaml"));
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  EXPECT_EQ(j["scenario"], "stand");
+  EXPECT_EQ(j["gait"], "stand");
+  EXPECT_DOUBLE_EQ(j["sim_time_s"].get<double>(), 10.0);
+  EXPECT_FALSE(j["fell"].get<bool>());
+  EXPECT_TRUE(j["reached_goal"].get<bool>());
+  EXPECT_LT(j["base_pos_max_err_m"].get<double>(), 0.005);
+  EXPECT_LT(j["base_rot_max_err_deg"].get<double>(), 1.0);
+  EXPECT_EQ(j["wbc_failed_solves"].get<int>(), 0);
+  EXPECT_EQ(j["watchdog_trips"].get<int>(), 0);
+  for (const char* k : {"scenario", "gait", "sim_time_s", "wall_time_s", "real_time_factor", "reached_goal", "fell",
+                        "distance_m", "mean_speed_mps", "max_speed_mps", "base_pos_rmse_m", "base_rot_rmse_deg",
+                        "replans", "failed_solves", "fallbacks", "solve_ms", "iterations", "wbc_ms",
+                        "deadline_misses", "trajectory_digest"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_GT(j["real_time_factor"].get<double>(), 1.0);
+  std::printf("stand: pos max err %.3g m, rot max err %.3g deg, wbc p99 %.3f ms, rtf %.2f\n",
+              j["base_pos_max_err_m"].get<double>(), j["base_rot_max_err_deg"].get<double>(),
+              j["wbc_ms"]["p99"].get<double>(), j["real_time_factor"].get<double>());
+}
+
+TEST(Sil, StandsUpFromACrouch) {
+  const SilRun r = sil("--scenario " + scenario("stand.yaml") + " --initial crouch --duration 4");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_FALSE(r.report["fell"].get<bool>());
+  EXPECT_LT(r.report["base_pos_max_err_m"].get<double>(), 0.005);
+  // The sim's final base height is the nominal one, not the crouch's 0.30 m.
+  EXPECT_GT(r.report["sim"]["final_base"]["z"].get<double>(), 0.45);
+}
+
+TEST(Sil, TracksTheScriptedSway) {
+  const SilRun r = sil("--scenario " + scenario("stand_sway.yaml") + " --duration 8");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  EXPECT_FALSE(j["fell"].get<bool>());
+  EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.005);
+  EXPECT_LT(j["base_rot_rmse_deg"].get<double>(), 1.0);
+  std::printf("sway: pos rmse %.3g m, rot rmse %.3g deg\n", j["base_pos_rmse_m"].get<double>(),
+              j["base_rot_rmse_deg"].get<double>());
+}
+
+TEST(Sil, AbsorbsALateralPush) {
+  // 100 N lateral for 0.2 s at 4 s (and 80 N forward at 7 s), with sensor noise.
+  const SilRun r = sil("--scenario " + scenario("stand_push.yaml"));
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  EXPECT_EQ(j["pushes"].get<int>(), 2);
+  EXPECT_FALSE(j["fell"].get<bool>());
+  EXPECT_TRUE(j["reached_goal"].get<bool>());
+  EXPECT_LT(j["base_pos_max_err_m"].get<double>(), 0.05);
+  std::printf("push: pos max err %.3g m, rmse %.3g m\n", j["base_pos_max_err_m"].get<double>(),
+              j["base_pos_rmse_m"].get<double>());
+}
+
+TEST(Sil, TwoLockstepRunsGiveTheSameTrajectory) {
+  const std::string args = "--scenario " + scenario("stand_push.yaml") + " --duration 5";
+  const SilRun a = sil(args), b = sil(args);
+  ASSERT_EQ(a.rc, 0) << a.out;
+  ASSERT_EQ(b.rc, 0) << b.out;
+  EXPECT_EQ(a.report["trajectory_digest"], b.report["trajectory_digest"]);
+  EXPECT_EQ(a.report["command_digest"], b.report["command_digest"]);
+  EXPECT_EQ(a.report["pushes"].get<int>(), 1);
+  // A different noise seed is a different trajectory: the digest is not a constant.
+  const SilRun c = sil(args + " --seed 99");
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_NE(a.report["trajectory_digest"], c.report["trajectory_digest"]);
+}
+
+TEST(Sil, StoppedCommandsLeaveTheRobotDamped) {
+  const SilRun r = sil("--scenario " + scenario("stand.yaml") + " --duration 4 --stop-commands-at 1.5");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  // Every tick after the stop ran on the sim's damping (its watchdog), none before.
+  EXPECT_EQ(j["watchdog_trips"].get<int>(), 1000);
+  EXPECT_EQ(j["damping_ticks"].get<int>(), 1000);
+  EXPECT_EQ(j["sim"]["commands_accepted"].get<int>(), 600);  // states 0 .. 599 (t < 1.5 s)
+  // Damped, not flailing: the joints have come to rest in the last second.
+  EXPECT_LT(j["max_joint_speed_last_s"].get<double>(), 0.5);
+  std::printf("stop: watchdog trips %d, max joint speed in the last second %.3g rad/s, fell %d\n",
+              j["watchdog_trips"].get<int>(), j["max_joint_speed_last_s"].get<double>(), j["fell"].get<bool>());
+}
+
+TEST(Sil, MalformedAndOutOfOrderMessagesAreRejectedAndCounted) {
+  const std::string args = "--scenario " + scenario("stand.yaml") + " --duration 3";
+  const SilRun clean = sil(args);
+  const SilRun r = sil(args + " --inject-faults");
+  ASSERT_EQ(clean.rc, 0) << clean.out;
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  const auto& inj = j["injected"];
+  const auto& st = j["states_rejected_by_reason"];
+  const auto& cm = j["commands_rejected_by_reason"];
+  ASSERT_GT(inj["states"]["malformed"].get<int>(), 5);
+  EXPECT_EQ(st["malformed"], inj["states"]["malformed"]);
+  EXPECT_EQ(st["non_finite"], inj["states"]["non_finite"]);
+  EXPECT_EQ(st["duplicate"].get<int>() + st["out_of_order"].get<int>(),
+            inj["states"]["out_of_order"].get<int>() + inj["states"]["duplicate_or_out_of_order"].get<int>());
+  // A NaN command that arrives after the sim moved on is rejected for its state seq instead.
+  EXPECT_EQ(cm["non_finite"].get<int>() + cm["wrong_state_seq"].get<int>(),
+            inj["commands"]["non_finite"].get<int>() + inj["commands"]["wrong_state_seq"].get<int>());
+  EXPECT_GT(cm["non_finite"].get<int>(), 0);
+  // Rejected messages change nothing: the executed trajectory is the clean run's.
+  EXPECT_EQ(j["trajectory_digest"], clean.report["trajectory_digest"]);
+  EXPECT_FALSE(j["fell"].get<bool>());
+}
+
+TEST(Sil, CommandLineErrorsAreClear) {
+  SilRun r = sil("--scenario " + scenario("stand.yaml") + " --bogus 1");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("unknown option '--bogus'"), std::string::npos) << r.out;
+  r = sil("--scenario /nonexistent/x.yaml");
+  EXPECT_EQ(r.rc, 3);
+  EXPECT_NE(r.out.find("/nonexistent/x.yaml"), std::string::npos) << r.out;
+  const std::string bad = std::string(STRIDE_BINARY_DIR) + "/bad_scenario_for_sil.yaml";
+  std::ofstream(bad) << "name: x\nduration_s: 1\nspeed_of_light: 3\n";
+  r = sil("--scenario " + bad);
+  EXPECT_EQ(r.rc, 3);
+  EXPECT_NE(r.out.find("speed_of_light"), std::string::npos) << r.out;
+  r = sil("--scenario " + scenario("stand.yaml") + " --gait trot");
+  EXPECT_EQ(r.rc, 5);
+  EXPECT_NE(r.out.find("not implemented yet"), std::string::npos) << r.out;
+  r = sil("");
+  EXPECT_EQ(r.rc, 2);
+  r = sil("--scenario " + scenario("stand.yaml") + " --duration -1");
+  EXPECT_EQ(r.rc, 2);
+}

@@ -1,0 +1,436 @@
+// stride_sil: runs one scenario with stride_sim and stride_onboard as two processes over LCM in
+// lockstep and prints one JSON report as the last line of stdout.
+//
+// How the report is made: both processes print one JSON object as their last stdout line when
+// they end; stride_sil captures both through pipes and merges them (the sim gives the executed
+// trajectory's digest, falls, pushes, watchdog trips and rejected commands; the onboard gives the
+// WBC timing, tracking errors against its reference and rejected states). Both objects are also
+// kept whole under "sim" and "onboard".
+//
+// LCM isolation: the default udpm group with ttl=0 (never leaves the host), on a port derived
+// from this process's pid so concurrent runs (ctest -j) do not hear each other; --lcm-url
+// overrides. Tests additionally run inside a private network namespace (tools/test.sh).
+
+#include <lcm/lcm-cpp.hpp>
+#include <nlohmann/json.hpp>
+#include <stride/scenario/scenario.hpp>
+#include <stride_lcm/channels.hpp>
+#include <stride_lcm/joint_command_t.hpp>
+#include <stride_lcm/robot_state_t.hpp>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+const char* kUsage =
+    "usage: stride_sil --scenario FILE [options]\n"
+    "  --gait stand|walk|trot|lmtr   overrides the scenario's gait (this issue: only stand runs)\n"
+    "  --mpc-hz F                    MPC rate (used by walk/trot/lmtr once they exist)\n"
+    "  --duration S                  sim time (default: the scenario's duration_s)\n"
+    "  --seed N                      sensor-noise seed for the simulator\n"
+    "  --log PATH                    record all LCM traffic with lcm-logger\n"
+    "  --report PATH                 also write the JSON report there\n"
+    "  --initial stand|crouch        initial pose (default stand; crouch: stand up first)\n"
+    "  --lcm-url URL                 default udpm://239.255.76.67:<7700 + pid % 20000>?ttl=0\n"
+    "  --no-depth                    the simulator does not publish depth frames\n"
+    "  --inject-faults               publish malformed, non-finite, duplicate and out-of-order\n"
+    "                                states and bad commands during the run (counted in the report)\n"
+    "  --stop-commands-at S          fault: the onboard stops commanding at sim time S\n"
+    "  --max-wall-s S                give up after S wall seconds (default 600)\n";
+
+[[noreturn]] void usageError(const std::string& msg) {
+  std::cerr << "stride_sil: " << msg << "\n" << kUsage;
+  std::exit(2);
+}
+
+double number(const std::string& opt, const std::string& v, double lo, double hi) {
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || !std::isfinite(d)) usageError(opt + ": '" + v + "' is not a number");
+  if (d < lo || d > hi) usageError(opt + ": " + v + " is out of range");
+  return d;
+}
+
+struct Args {
+  std::string scenario, gait, log, report, initial = "stand", lcm_url;
+  std::optional<double> mpc_hz, duration, stop_commands_at;
+  std::optional<unsigned long long> seed;
+  bool no_depth = false, inject = false;
+  double max_wall_s = 600;
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string opt = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usageError(opt + " needs a value");
+      return argv[++i];
+    };
+    if (opt == "--help" || opt == "-h") {
+      std::cout << kUsage;
+      std::exit(0);
+    } else if (opt == "--scenario") a.scenario = value();
+    else if (opt == "--gait") a.gait = value();
+    else if (opt == "--mpc-hz") a.mpc_hz = number(opt, value(), 0.01, 1000);
+    else if (opt == "--duration") a.duration = number(opt, value(), 0.0025, 1e6);
+    else if (opt == "--seed") {
+      const std::string v = value();
+      char* end = nullptr;
+      const unsigned long long s = std::strtoull(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || v[0] == '-') usageError("--seed: '" + v + "' is not a non-negative integer");
+      a.seed = s;
+    } else if (opt == "--log") a.log = value();
+    else if (opt == "--report") a.report = value();
+    else if (opt == "--initial") {
+      a.initial = value();
+      if (a.initial != "stand" && a.initial != "crouch") usageError("--initial must be stand or crouch");
+    } else if (opt == "--lcm-url") a.lcm_url = value();
+    else if (opt == "--no-depth") a.no_depth = true;
+    else if (opt == "--inject-faults") a.inject = true;
+    else if (opt == "--stop-commands-at") a.stop_commands_at = number(opt, value(), 0, 1e6);
+    else if (opt == "--max-wall-s") a.max_wall_s = number(opt, value(), 1, 1e7);
+    else usageError("unknown option '" + opt + "'");
+  }
+  if (a.scenario.empty()) usageError("--scenario FILE is required");
+  return a;
+}
+
+// A child process whose stdout is captured through a pipe (stderr goes to ours).
+struct Child {
+  pid_t pid = -1;
+  int out_fd = -1;
+  std::string out;
+  int status = 0;
+  bool exited = false;
+};
+
+Child spawn(const std::vector<std::string>& argv, bool capture) {
+  int fds[2] = {-1, -1};
+  if (capture && pipe(fds) != 0) throw std::runtime_error("pipe failed");
+  Child c;
+  c.pid = fork();
+  if (c.pid < 0) throw std::runtime_error("fork failed");
+  if (c.pid == 0) {
+    if (capture) {
+      dup2(fds[1], STDOUT_FILENO);
+      close(fds[0]);
+      close(fds[1]);
+    } else {
+      const int devnull = open("/dev/null", O_WRONLY);
+      dup2(devnull, STDOUT_FILENO);
+    }
+    std::vector<char*> args;
+    for (const auto& s : argv) args.push_back(const_cast<char*>(s.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    std::fprintf(stderr, "stride_sil: cannot start %s: %s\n", args[0], std::strerror(errno));
+    _exit(127);
+  }
+  if (capture) {
+    close(fds[1]);
+    c.out_fd = fds[0];
+  }
+  return c;
+}
+
+// Reads what the children print until both exited (or the wall limit passed).
+void collect(std::vector<Child*> kids, double max_wall_s) {
+  const auto start = std::chrono::steady_clock::now();
+  for (;;) {
+    bool all_done = true;
+    for (Child* k : kids) {
+      if (k->out_fd >= 0) {
+        char buf[4096];
+        fd_set fds;
+        FD_ZERO(&fds);
+        FD_SET(k->out_fd, &fds);
+        timeval tv{0, 20000};
+        if (select(k->out_fd + 1, &fds, nullptr, nullptr, &tv) > 0) {
+          const ssize_t n = read(k->out_fd, buf, sizeof buf);
+          if (n > 0) k->out.append(buf, static_cast<size_t>(n));
+          else {
+            close(k->out_fd);
+            k->out_fd = -1;
+          }
+        }
+      }
+      if (!k->exited) {
+        if (waitpid(k->pid, &k->status, WNOHANG) == k->pid) k->exited = true;
+      }
+      if (!k->exited || k->out_fd >= 0) all_done = false;
+    }
+    if (all_done) return;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > max_wall_s) {
+      for (Child* k : kids)
+        if (!k->exited) kill(k->pid, SIGTERM);
+      max_wall_s += 5;  // give them a moment to print their summaries
+    }
+  }
+}
+
+std::optional<nlohmann::json> lastJsonLine(const std::string& out) {
+  std::istringstream in(out);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty() && line[0] == '{') last = line;
+  if (last.empty()) return std::nullopt;
+  try {
+    return nlohmann::json::parse(last);
+  } catch (...) {
+    return std::nullopt;
+  }
+}
+
+// Publishes faults into the running system and counts them.
+struct Injector {
+  lcm::LCM* lcm = nullptr;
+  std::map<std::string, std::int64_t> states, commands;
+  std::int64_t seen = 0, last_injected = -1;
+  void onState(const lcm::ReceiveBuffer*, const std::string&, const stride_lcm::robot_state_t* s) {
+    ++seen;
+    // Once per chosen seq: the injector hears its own copies on the same channel.
+    if (s->seq < 40 || s->seq % 97 != 0 || s->seq <= last_injected) return;
+    last_injected = s->seq;
+    // Malformed: bytes that do not decode as robot_state_t.
+    const char junk[] = "not a robot_state_t";
+    lcm->publish(stride_lcm::channels::kState, junk, sizeof junk);
+    ++states["malformed"];
+    stride_lcm::robot_state_t bad = *s;
+    bad.seq = s->seq + 1;
+    bad.joint_vel[4] = std::nan("");
+    lcm->publish(stride_lcm::channels::kState, &bad);
+    ++states["non_finite"];
+    stride_lcm::robot_state_t old = *s;
+    old.seq = s->seq - 20;
+    old.utime = s->utime - 50000;
+    lcm->publish(stride_lcm::channels::kState, &old);
+    ++states["out_of_order"];
+    lcm->publish(stride_lcm::channels::kState, s);  // a copy: duplicate (or out of order if late)
+    ++states["duplicate_or_out_of_order"];
+    stride_lcm::joint_command_t c{};
+    c.seq = 1000000000000LL + s->seq;  // above any real seq: only the NaN can reject it
+    c.state_seq = s->seq;
+    c.mode = stride_lcm::joint_command_t::MODE_TORQUE_PD;
+    c.tau_ff[0] = std::nan("");
+    lcm->publish(stride_lcm::channels::kCommand, &c);
+    ++commands["non_finite"];
+    stride_lcm::joint_command_t w{};
+    w.seq = 1000000000000LL + s->seq;
+    w.state_seq = s->seq + 7;
+    w.mode = stride_lcm::joint_command_t::MODE_DAMPING;
+    lcm->publish(stride_lcm::channels::kCommand, &w);
+    ++commands["wrong_state_seq"];
+  }
+};
+
+std::string binPath(const char* name) {
+  // Next to this executable (build/bin), else the build-time directory.
+  char self[4096];
+  const ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
+  if (n > 0) {
+    self[n] = 0;
+    std::string dir(self);
+    dir = dir.substr(0, dir.rfind('/'));
+    const std::string p = dir + "/" + name;
+    if (access(p.c_str(), X_OK) == 0) return p;
+  }
+  return std::string(STRIDE_BIN_DIR) + "/" + name;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args args = parse(argc, argv);
+  stride::scenario::Scenario sc;
+  try {
+    sc = stride::scenario::loadScenarioFile(args.scenario);
+  } catch (const std::exception& e) {
+    std::cerr << "stride_sil: " << e.what() << "\n";
+    return 3;
+  }
+  stride::scenario::Gait gait = sc.gait;
+  if (!args.gait.empty()) {
+    try {
+      gait = stride::scenario::parseGait(args.gait);
+    } catch (const std::exception& e) {
+      usageError(std::string("--gait: ") + e.what());
+    }
+  }
+  if (gait != stride::scenario::Gait::Stand) {
+    std::cerr << "stride_sil: gait '" << stride::scenario::gaitName(gait)
+              << "' is not implemented yet (the MPC comes in the next issue); only --gait stand runs\n";
+    return 5;
+  }
+  const double duration = args.duration ? *args.duration : sc.duration_s;
+  const std::string url =
+      args.lcm_url.empty() ? "udpm://239.255.76.67:" + std::to_string(7700 + getpid() % 20000) + "?ttl=0" : args.lcm_url;
+  signal(SIGPIPE, SIG_IGN);
+
+  // Optional recorder first, so it sees the whole run.
+  Child logger;
+  bool have_logger = false;
+  if (!args.log.empty()) {
+    if (access("/usr/bin/lcm-logger", X_OK) != 0) {
+      std::cerr << "stride_sil: --log needs lcm-logger (Debian package liblcm-bin)\n";
+      return 6;
+    }
+    logger = spawn({"/usr/bin/lcm-logger", "--lcm-url=" + url, "--force", args.log}, false);
+    have_logger = true;
+  }
+
+  std::unique_ptr<lcm::LCM> inject_lcm;
+  Injector injector;
+  std::atomic<bool> inject_stop{false};
+  std::thread inject_thread;
+  if (args.inject) {
+    inject_lcm = std::make_unique<lcm::LCM>(url);
+    if (!inject_lcm->good()) {
+      std::cerr << "stride_sil: LCM could not start on " << url << "\n";
+      return 6;
+    }
+    injector.lcm = inject_lcm.get();
+    inject_lcm->subscribe(stride_lcm::channels::kState, &Injector::onState, &injector);
+    inject_thread = std::thread([&] {
+      while (!inject_stop.load()) inject_lcm->handleTimeout(20);
+    });
+  }
+  // A lockstep sim waits this long (wall) for a command before damping a tick: short when the
+  // fault test stops the commands, generous otherwise so a loaded machine never trips it.
+  const std::string lockstep_timeout = args.stop_commands_at ? "0.005" : "10";
+  // The onboard ends after the last state of the duration, or when states stop coming.
+  std::vector<std::string> onboard_cmd{binPath("stride_onboard"), "--scenario", args.scenario, "--gait", "stand",
+                                       "--duration", std::to_string(duration), "--lcm-url", url,
+                                       "--stream-end-timeout-s", "20"};
+  if (args.stop_commands_at) {
+    onboard_cmd.push_back("--stop-commands-at");
+    onboard_cmd.push_back(std::to_string(*args.stop_commands_at));
+  }
+  std::vector<std::string> sim_cmd{binPath("stride_sim"), "--scenario", args.scenario, "--duration",
+                                   std::to_string(duration), "--lcm-url", url, "--initial", args.initial,
+                                   "--lockstep-timeout-s", lockstep_timeout};
+  if (args.seed) {
+    sim_cmd.push_back("--seed");
+    sim_cmd.push_back(std::to_string(*args.seed));
+  }
+  if (args.no_depth) sim_cmd.push_back("--no-depth");
+
+  const auto wall_start = std::chrono::steady_clock::now();
+  Child onboard = spawn(onboard_cmd, true);
+  Child sim = spawn(sim_cmd, true);
+  collect({&onboard, &sim}, args.max_wall_s);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  if (args.inject) {
+    inject_stop.store(true);
+    inject_thread.join();
+  }
+  if (have_logger) {
+    kill(logger.pid, SIGINT);
+    waitpid(logger.pid, &logger.status, 0);
+  }
+
+  const auto sim_json = lastJsonLine(sim.out);
+  const auto onb_json = lastJsonLine(onboard.out);
+  const int sim_rc = WIFEXITED(sim.status) ? WEXITSTATUS(sim.status) : 128 + WTERMSIG(sim.status);
+  const int onb_rc = WIFEXITED(onboard.status) ? WEXITSTATUS(onboard.status) : 128 + WTERMSIG(onboard.status);
+  if (!sim_json || !onb_json || sim_rc != 0 || onb_rc != 0) {
+    std::cerr << "stride_sil: run failed: stride_sim exit " << sim_rc << (sim_json ? "" : " (no summary)")
+              << ", stride_onboard exit " << onb_rc << (onb_json ? "" : " (no summary)") << "\n";
+    return 4;
+  }
+  const nlohmann::json& s = *sim_json;
+  const nlohmann::json& o = *onb_json;
+
+  nlohmann::json r;
+  r["scenario"] = sc.name;
+  r["gait"] = stride::scenario::gaitName(gait);
+  r["mpc_hz"] = args.mpc_hz ? nlohmann::json(*args.mpc_hz) : (sc.mpc_hz ? nlohmann::json(*sc.mpc_hz) : nlohmann::json(nullptr));
+  r["mpc_active"] = false;
+  const double sim_time = s.value("sim_time_s", 0.0);
+  r["sim_time_s"] = sim_time;
+  r["wall_time_s"] = wall;
+  r["real_time_factor"] = wall > 0 ? sim_time / wall : 0.0;
+  // Goal: the last waypoint or the goal; without one (stand) the start pose is the goal.
+  double gx = sc.start.x, gy = sc.start.y, gyaw = sc.start.yaw_deg;
+  if (sc.goal) {
+    gx = sc.goal->x;
+    gy = sc.goal->y;
+    gyaw = sc.goal->yaw_deg;
+  } else if (!sc.waypoints.empty()) {
+    gx = sc.waypoints.back().pose.x;
+    gy = sc.waypoints.back().pose.y;
+    gyaw = sc.waypoints.back().pose.yaw_deg;
+  }
+  const auto& fb = s["final_base"];
+  const double dyaw = std::remainder(fb.value("yaw_deg", 0.0) - gyaw, 360.0);
+  const bool fell = s.value("fell", false);
+  r["reached_goal"] = !fell && std::hypot(fb.value("x", 0.0) - gx, fb.value("y", 0.0) - gy) < 0.10 && std::abs(dyaw) < 10.0;
+  r["goal"] = {{"x", gx}, {"y", gy}, {"yaw_deg", gyaw}, {"tolerance_m", 0.10}, {"tolerance_deg", 10.0}};
+  r["fell"] = fell;
+  r["fell_reason"] = s.value("fell_reason", "");
+  const double distance = s.value("distance_m", 0.0);
+  r["distance_m"] = distance;
+  r["mean_speed_mps"] = sim_time > 0 ? distance / sim_time : 0.0;
+  r["max_speed_mps"] = o.value("max_speed_mps", 0.0);
+  r["base_pos_rmse_m"] = o.value("base_pos_rmse_m", 0.0);
+  r["base_rot_rmse_deg"] = o.value("base_rot_rmse_deg", 0.0);
+  r["base_pos_max_err_m"] = o.value("base_pos_max_err_m", 0.0);
+  r["base_rot_max_err_deg"] = o.value("base_rot_max_err_deg", 0.0);
+  r["tracked_from_s"] = o.value("tracked_from_s", 0.0);
+  r["replans"] = 0;
+  r["failed_solves"] = 0;
+  r["fallbacks"] = 0;
+  r["solve_ms"] = {{"p50", 0.0}, {"p99", 0.0}, {"max", 0.0}};
+  r["iterations"] = {{"p50", 0}, {"max", 0}};
+  r["wbc_ms"] = o["wbc_ms"];
+  r["wbc_qp_iterations"] = o["wbc_qp_iterations"];
+  r["wbc_failed_solves"] = o.value("failed_solves", 0);
+  r["wbc_fallbacks"] = o.value("fallbacks", 0);
+  r["deadline_misses"] = o.value("deadline_misses", 0);
+  r["trajectory_digest"] = s.value("trajectory_digest", "");
+  r["command_digest"] = o.value("command_digest", "");
+  r["states_rejected_by_reason"] = o["states_rejected_by_reason"];
+  r["commands_rejected_by_reason"] = s["rejected_by_reason"];
+  r["messages_rejected"] = o.value("states_rejected", 0) + s.value("commands_rejected", 0);
+  r["watchdog_trips"] = s.value("watchdog_trips", 0);
+  r["damping_ticks"] = s.value("damping_ticks", 0);
+  r["pushes"] = s.value("pushes_applied", 0);
+  r["max_joint_speed_last_s"] = o.value("max_joint_speed_last_s", 0.0);
+  if (args.inject) {
+    r["injected"] = {{"states", injector.states}, {"commands", injector.commands}};
+  }
+  if (args.stop_commands_at) r["stop_commands_at_s"] = *args.stop_commands_at;
+  r["lcm_url"] = url;
+  if (!args.log.empty()) r["log"] = args.log;
+  r["sim"] = s;
+  r["onboard"] = o;
+  const std::string line = r.dump();
+  if (!args.report.empty()) {
+    std::ofstream f(args.report);
+    if (!f) {
+      std::cerr << "stride_sil: cannot write --report " << args.report << "\n";
+      return 6;
+    }
+    f << r.dump(2) << "\n";
+  }
+  std::cout << line << std::endl;
+  return 0;
+}

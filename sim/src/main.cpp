@@ -71,6 +71,7 @@ struct Args {
   double camera_azimuth = 135, camera_elevation = -18, camera_distance = 2.2;
   bool stop_on_fall = false;
   bool depth = true;
+  std::string save_xml;
 };
 
 const char* kUsage =
@@ -92,7 +93,8 @@ const char* kUsage =
     "  --render-size WxH           frame size (default 640x480, at most 1280x720)\n"
     "  --camera AZ,EL,DIST         tracking camera azimuth and elevation (deg), distance (m); default 135,-18,2.2\n"
     "  --stop-on-fall              end the run when the robot falls\n"
-    "  --no-depth                  do not publish the 6 Hz depth frames (STRIDE_DEPTH_FRONT/REAR)\n";
+    "  --no-depth                  do not publish the 6 Hz depth frames (STRIDE_DEPTH_FRONT/REAR)\n"
+    "  --save-xml PATH             write the scene's MJCF (robot + terrain) there, e.g. for MuJoCo's viewer\n";
 
 [[noreturn]] void usageError(const std::string& msg) {
   std::cerr << "stride_sim: " << msg << "\n" << kUsage;
@@ -173,6 +175,8 @@ Args parseArgs(int argc, char** argv) {
       a.stop_on_fall = true;
     } else if (opt == "--no-depth") {
       a.depth = false;
+    } else if (opt == "--save-xml") {
+      a.save_xml = value();
     } else {
       usageError("unknown option '" + opt + "'");
     }
@@ -408,6 +412,10 @@ int main(int argc, char** argv) {
     options.seed = args.seed;
     options.damping_kd = args.damping_kd;
     Simulator sim(description, scenario, options);
+    if (!args.save_xml.empty()) {
+      std::ofstream xml(args.save_xml);
+      if (!(xml << sim.model().xml())) throw std::runtime_error("cannot write --save-xml " + args.save_xml);
+    }
 
     lcm::LCM lcm(args.lcm_url);
     if (!lcm.good()) throw std::runtime_error("LCM could not start on '" + args.lcm_url + "'");

@@ -205,7 +205,7 @@ TEST(MujocoModel, StandsOnItsFeetWithSmallPenetration) {
     const auto& con = d->contact[c];
     const int robot_geom = ix.isRobotGeom(m, con.geom1) ? con.geom1 : con.geom2;
     EXPECT_TRUE(ix.isFootGeom(robot_geom));
-    EXPECT_LT(-con.dist, 0.003);
+    EXPECT_LT(-con.dist, 0.002);  // measured 0.85 mm
     double f[6];
     mj_contactForce(m, d.get(), c, f);
     total_normal += f[0];

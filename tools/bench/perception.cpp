@@ -1,4 +1,4 @@
-// stride_bench perception [--cycles N] [--grid-m L] [--resolution R] [--seed S] --json
+// stride_bench perception [--cycles N] [--grid-m L] [--resolution R] [--seed S] [--png-prefix P] --json
 // The perception thread's work per 6 Hz cycle, measured on real simulated depth: the robot walks
 // through a seeded stepping course in MuJoCo (poses scripted at 0.3 m/s), front and rear depth
 // frames are cast with mj_ray, and each cycle fuses both frames and processes the map (re-centre,
@@ -43,6 +43,7 @@ int runPerception(int argc, char** argv) {
   double grid = 4.0, res = 0.02;
   uint64_t seed = 7;
   bool json = false;
+  std::string png_prefix;
   for (int i = 0; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -55,6 +56,7 @@ int runPerception(int argc, char** argv) {
       else if (a == "--resolution") res = std::stod(next());
       else if (a == "--seed") seed = std::stoull(next());
       else if (a == "--json") json = true;
+      else if (a == "--png-prefix") png_prefix = next();
       else {
         std::cerr << "stride_bench perception: unknown option '" << a << "'\n";
         return 2;
@@ -133,7 +135,9 @@ int runPerception(int argc, char** argv) {
   j["process_p99_ms"] = dp.p99;
   j["points_per_cycle"] = ff.points.size() + fr.points.size();
   j["cells"] = pipe.map().rows() * pipe.map().cols();
-  j["known_fraction_last"] = pipe.update(cycles / 6.0, 0.3 * cycles / 6.0, 0, 0, 0)->knownFraction();
+  const auto last = pipe.update(cycles / 6.0, 0.3 * (cycles - 1) / 6.0, 0, 0, 0);
+  j["known_fraction_last"] = last->knownFraction();
+  if (!png_prefix.empty()) j["images"] = runtime::writeSnapshotImages(*last, png_prefix);
   j["features_last"] = features;
   std::cout << j.dump() << std::endl;
   return 0;

@@ -62,3 +62,10 @@ class PerceptionPipeline {
 };
 
 }  // namespace stride::runtime
+
+namespace stride::runtime {
+// Writes raw (unknown in black), filled, smoothed, cost and edge maps of a snapshot as PNGs
+// (<prefix>_raw.png, ...), colour-mapped with the height range in the file; features drawn on
+// the edge image. Returns the paths written.
+std::vector<std::string> writeSnapshotImages(const elevation::TerrainSnapshot& snapshot, const std::string& prefix);
+}  // namespace stride::runtime

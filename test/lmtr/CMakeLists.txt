@@ -8,3 +8,8 @@ stride_add_gtest(test_lmtr_cvae_synthetic LABEL unit TIMEOUT 240
   SOURCES test_lmtr_cvae_synthetic.cpp
   LIBS stride_lmtr stride_lmtr_tools nlohmann_json::nlohmann_json)
 add_dependencies(test_lmtr_cvae_synthetic stride_lmtr_synth)
+if(TARGET stride_lmtr_expert)
+  stride_add_gtest(test_lmtr_segment LABEL unit
+    SOURCES test_lmtr_segment.cpp
+    LIBS stride_lmtr stride_lmtr_expert stride_planner_robot stride_init)
+endif()

@@ -15,6 +15,17 @@ if(TARGET stride_planner_robot AND TARGET stride_init)
   target_link_libraries(stride_lmtr_expert PUBLIC stride_lmtr_tools stride_lmtr stride_planner PRIVATE stride_init)
   stride_target_warnings(stride_lmtr_expert)
 
+  # The `lmtr` case of stride_bench (a library, so stride_bench's subcommand is one call).
+  add_library(stride_lmtr_bench_lib src/lmtr_bench.cpp)
+  target_link_libraries(stride_lmtr_bench_lib PUBLIC stride_lmtr_expert PRIVATE stride_planner_robot stride_init
+                        nlohmann_json::nlohmann_json)
+  target_compile_definitions(stride_lmtr_bench_lib PRIVATE
+                             STRIDE_LMTR_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot_fig7.py")
+  stride_target_warnings(stride_lmtr_bench_lib)
+  add_executable(stride_lmtr_bench src/lmtr_bench_main.cpp)
+  target_link_libraries(stride_lmtr_bench PRIVATE stride_lmtr_bench_lib)
+  stride_target_warnings(stride_lmtr_bench)
+
   add_executable(stride_lmtr_gen src/lmtr_gen_main.cpp)
   target_link_libraries(stride_lmtr_gen PRIVATE stride_lmtr_expert stride_planner_robot)
   stride_target_warnings(stride_lmtr_gen)

@@ -1,0 +1,36 @@
+#!/usr/bin/python3
+"""Plots stride_bench lmtr's Fig. 7 case: mean cost and primal infeasibility per iteration."""
+import json
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def main():
+    src, out = sys.argv[1], sys.argv[2]
+    with open(src) as f:
+        data = json.load(f)
+    fig7 = next(c for c in data["cases"] if c["name"] == "lmtr_fig7")
+    fig, (ax_c, ax_p) = plt.subplots(1, 2, figsize=(10, 4))
+    for key, label, style in (("lmtr", "LMTR", "-"), ("heuristic", "Heuristic (LMTR timing + footholds)", "--"),
+                              ("heuristic_plain", "Heuristic (LMTR timing)", ":")):
+        c = fig7[key]
+        its = range(len(c["mean_cost"]))
+        ax_c.plot(its, c["mean_cost"], style, label=label)
+        ax_p.semilogy(its, c["mean_inf_pr"], style, label=label)
+    ax_p.axhline(fig7["acceptable_inf_pr"], color="gray", linestyle=":", linewidth=1, label="acceptable")
+    ax_c.set_xlabel("iteration")
+    ax_p.set_xlabel("iteration")
+    ax_c.set_ylabel("mean cost")
+    ax_p.set_ylabel("mean primal infeasibility")
+    ax_c.set_title(f"{fig7['kind']}: {fig7['runs']} RH cycles of {fig7['tasks']} held-out tasks")
+    ax_p.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+
+
+if __name__ == "__main__":
+    main()

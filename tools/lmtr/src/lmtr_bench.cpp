@@ -1,0 +1,273 @@
+#include <stride/lmtr_tools/expert.hpp>
+#include <stride/lmtr_tools/lmtr_bench.hpp>
+
+#include <stride/init/naive_guess.hpp>
+#include <stride/lmtr/initializer.hpp>
+#include <stride/planner/robot_model.hpp>
+#include <stride/robot/robot_description.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <numeric>
+
+namespace stride::lmtr_tools {
+namespace {
+
+using nlohmann::json;
+
+struct BenchOptions {
+  std::string model;
+  lmtr::TaskKind kind = lmtr::TaskKind::kFlat;
+  int tasks = 8;
+  int cycles = 3;
+  int max_iterations = 40;
+  std::uint64_t seed = 1000;      // held out: training data uses other seeds
+  double acceptable_inf_pr = 1e-3;
+  int decoder_runs = 2000;
+  bool json_only = false;
+  std::string out_json, png;
+};
+
+const char* kUsage =
+    "usage: stride_bench lmtr --model FILE [--kind flat|terrain] [--tasks N] [--cycles N] [--max-iter N]\n"
+    "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]";
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = p * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+// Iterations until Ipopt's inf_pr first falls to the threshold (-1: never).
+int iterationsTo(const planner::SolverStats& s, double threshold) {
+  for (const auto& r : s.per_iteration)
+    if (r.inf_pr <= threshold) return r.iteration;
+  return -1;
+}
+
+struct Curves {
+  std::vector<std::vector<double>> cost, inf_pr;  // per run, per iteration
+  std::vector<int> to_acceptable, iterations;
+  int converged = 0;
+  std::vector<double> solve_ms;
+  void add(const planner::SolveResult& r, double threshold) {
+    std::vector<double> c, p;
+    for (const auto& it : r.stats.per_iteration) {
+      c.push_back(it.cost);
+      p.push_back(it.inf_pr);
+    }
+    cost.push_back(c);
+    inf_pr.push_back(p);
+    to_acceptable.push_back(iterationsTo(r.stats, threshold));
+    iterations.push_back(r.stats.iterations);
+    converged += r.stats.converged ? 1 : 0;
+    solve_ms.push_back(r.stats.solve_ms);
+  }
+  // Mean over runs at each iteration; a run that stopped (converged) counts with its last value.
+  static std::vector<double> mean(const std::vector<std::vector<double>>& runs, int length) {
+    std::vector<double> m(static_cast<std::size_t>(length), 0.0);
+    int n = 0;
+    for (const auto& r : runs) {
+      if (r.empty()) continue;
+      ++n;
+      for (int i = 0; i < length; ++i) m[static_cast<std::size_t>(i)] += r[std::min(r.size() - 1, static_cast<std::size_t>(i))];
+    }
+    for (double& v : m) v /= std::max(n, 1);
+    return m;
+  }
+  json summary(int length) const {
+    std::vector<double> reached;
+    int never = 0;
+    for (int t : to_acceptable) {
+      if (t >= 0) reached.push_back(t);
+      else ++never;
+    }
+    std::vector<double> its(iterations.begin(), iterations.end());
+    return json{{"runs", cost.size()},
+                {"converged", converged},
+                {"mean_cost", mean(cost, length)},
+                {"mean_inf_pr", mean(inf_pr, length)},
+                {"iterations_to_acceptable", to_acceptable},
+                {"iterations_to_acceptable_mean", reached.empty() ? -1.0 : std::accumulate(reached.begin(), reached.end(), 0.0) / static_cast<double>(reached.size())},
+                {"iterations_to_acceptable_median", percentile(reached, 0.5)},
+                {"never_acceptable", never},
+                {"iterations_mean", its.empty() ? 0.0 : std::accumulate(its.begin(), its.end(), 0.0) / static_cast<double>(its.size())},
+                {"solve_ms_median", percentile(solve_ms, 0.5)}};
+  }
+};
+
+BenchOptions parse(const std::vector<std::string>& args) {
+  BenchOptions o;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--json") {
+      o.json_only = true;
+      continue;
+    }
+    if (i + 1 >= args.size()) throw std::invalid_argument("unknown option or missing value: '" + a + "'");
+    const std::string v = args[++i];
+    if (a == "--model") o.model = v;
+    else if (a == "--kind") o.kind = lmtr::parseTaskKind(v);
+    else if (a == "--tasks") o.tasks = std::stoi(v);
+    else if (a == "--cycles") o.cycles = std::stoi(v);
+    else if (a == "--max-iter") o.max_iterations = std::stoi(v);
+    else if (a == "--seed") o.seed = std::stoull(v);
+    else if (a == "--acceptable-inf-pr") o.acceptable_inf_pr = std::stod(v);
+    else if (a == "--decoder-runs") o.decoder_runs = std::stoi(v);
+    else if (a == "--out-json") o.out_json = v;
+    else if (a == "--png") o.png = v;
+    else throw std::invalid_argument("unknown option '" + a + "'");
+  }
+  if (o.model.empty()) throw std::invalid_argument("--model FILE is required");
+  if (o.tasks < 1 || o.cycles < 1 || o.max_iterations < 1 || o.decoder_runs < 1)
+    throw std::invalid_argument("--tasks, --cycles, --max-iter and --decoder-runs must be >= 1");
+  return o;
+}
+
+}  // namespace
+
+int runLmtrBench(const std::vector<std::string>& args) {
+  BenchOptions o;
+  try {
+    o = parse(args);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stride_bench lmtr: %s\n%s\n", e.what(), kUsage);
+    return 2;
+  }
+  try {
+    auto lmtr_init = lmtr::LmtrInitializer::fromFile(o.model, o.kind);
+    const planner::PlannerModel model =
+        planner::makePlannerModel(robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath()));
+    const planner::PlannerParams params;
+    ExpertOptions eo;
+    eo.kind = o.kind;
+    eo.seed = o.seed;
+
+    // Decoder (look-up + decode) time on the x of real tasks.
+    std::vector<double> decode_ms;
+    {
+      const ShTask sh = sampleShTask(eo, 0);
+      const ExpertSegment seg = segmentTask(sh, initialTask(model, sh), 0.0, eo, params);
+      Eigen::VectorXd x(lmtr::xDim(o.kind));
+      lmtr::encodeTask(seg.task, seg.gamma, seg.features, o.kind, x);
+      for (int r = 0; r < o.decoder_runs; ++r) {
+        x[2] = 0.001 * (r % 100);
+        const auto t0 = std::chrono::steady_clock::now();
+        lmtr_init->decodeX(x);
+        decode_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      }
+    }
+    json decoder{{"name", "lmtr_decoder"},
+                 {"runs", o.decoder_runs},
+                 {"median_ms", percentile(decode_ms, 0.5)},
+                 {"p99_ms", percentile(decode_ms, 0.99)},
+                 {"max_ms", percentile(decode_ms, 1.0)},
+                 {"pairs", lmtr_init->model().numPairs()},
+                 {"x_dim", lmtr_init->model().x_dim},
+                 {"tau_dim", lmtr_init->model().tau_dim}};
+
+    // Fig. 7.
+    planner::SolverOptions so;
+    so.max_iterations = o.max_iterations;
+    Curves lm, heur, naive;
+    int cycles_run = 0, prepare_failures = 0;
+    std::vector<double> init_ms;
+    for (int t = 0; t < o.tasks; ++t) {
+      const ShTask sh = sampleShTask(eo, t);
+      planner::Task state = initialTask(model, sh);
+      for (int k = 0; k < o.cycles; ++k) {
+        const ExpertSegment seg = segmentTask(sh, state, k * eo.replan_period, eo, params);
+        planner::Task task;
+        std::unique_ptr<planner::TrajectoryProblem> problem;
+        try {
+          const auto t0 = std::chrono::steady_clock::now();
+          task = lmtr_init->prepare({seg.task, seg.gamma, seg.features});
+          problem = std::make_unique<planner::TrajectoryProblem>(model, params, task);
+          init_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        } catch (const std::invalid_argument& e) {
+          ++prepare_failures;
+          std::fprintf(stderr, "stride_bench lmtr: task %d cycle %d: %s\n", t, k, e.what());
+          break;
+        }
+        const auto x_lmtr = lmtr_init->guess(*problem);
+        const auto x_heur = lmtr::heuristicGuessWithSegmentFootholds(*problem, lmtr_init->tau(), lmtr_init->frame());
+        const auto x_naive = init::naiveGuess(*problem);
+        const planner::SolveResult r_lmtr = planner::solve(*problem, x_lmtr, so);
+        heur.add(planner::solve(*problem, x_heur, so), o.acceptable_inf_pr);
+        naive.add(planner::solve(*problem, x_naive, so), o.acceptable_inf_pr);
+        lm.add(r_lmtr, o.acceptable_inf_pr);
+        ++cycles_run;
+        if (!o.json_only)
+          std::fprintf(stderr, "task %d cycle %d: lmtr %d it (acceptable at %d), heuristic %d it (acceptable at %d)\n", t,
+                       k, r_lmtr.stats.iterations, lm.to_acceptable.back(), heur.iterations.back(),
+                       heur.to_acceptable.back());
+        if (!r_lmtr.stats.converged) break;
+        try {
+          state = lmtr::shiftedTask(r_lmtr.solution, eo.replan_period, task);
+        } catch (const std::invalid_argument&) {
+          break;
+        }
+      }
+    }
+    const int length = o.max_iterations + 1;
+    json fig7{{"name", "lmtr_fig7"},
+              {"runs", cycles_run},
+              {"kind", lmtr::taskKindName(o.kind)},
+              {"tasks", o.tasks},
+              {"cycles_per_task", o.cycles},
+              {"seed", o.seed},
+              {"max_iterations", o.max_iterations},
+              {"acceptable_inf_pr", o.acceptable_inf_pr},
+              {"prepare_failures", prepare_failures},
+              {"median_ms", percentile(lm.solve_ms, 0.5)},
+              {"p99_ms", percentile(lm.solve_ms, 0.99)},
+              {"max_ms", percentile(lm.solve_ms, 1.0)},
+              {"lmtr_prepare_ms_median", percentile(init_ms, 0.5)},
+              {"lmtr", lm.summary(length)},
+              {"heuristic", heur.summary(length)},
+              {"heuristic_plain", naive.summary(length)}};
+    // Paired per-run ratio of iterations to acceptable infeasibility (runs where both got there).
+    std::vector<double> ratio;
+    for (std::size_t i = 0; i < lm.to_acceptable.size(); ++i)
+      if (lm.to_acceptable[i] >= 0 && heur.to_acceptable[i] > 0)
+        ratio.push_back(static_cast<double>(lm.to_acceptable[i]) / heur.to_acceptable[i]);
+    fig7["iterations_ratio_lmtr_over_heuristic_median"] = percentile(ratio, 0.5);
+    const double mean_l = fig7["lmtr"]["iterations_to_acceptable_mean"], mean_h = fig7["heuristic"]["iterations_to_acceptable_mean"];
+    fig7["iterations_ratio_of_means"] = mean_h > 0 ? mean_l / mean_h : -1.0;
+    fig7["at_most_half"] = mean_h > 0 && mean_l >= 0 && mean_l <= 0.5 * mean_h &&
+                           fig7["lmtr"]["never_acceptable"].get<int>() <= fig7["heuristic"]["never_acceptable"].get<int>();
+
+    json all{{"cases", json::array({decoder, fig7})}};
+    if (o.json_only) {
+      std::cout << all.dump() << "\n";
+    } else {
+      std::cout << decoder.dump() << "\n" << fig7.dump() << "\n";
+    }
+    if (!o.out_json.empty()) std::ofstream(o.out_json) << all.dump(1) << "\n";
+    if (!o.png.empty()) {
+      const std::string tmp = o.out_json.empty() ? o.png + ".json" : o.out_json;
+      if (o.out_json.empty()) std::ofstream(tmp) << all.dump() << "\n";
+      const std::string cmd = "/usr/bin/python3 " + std::string(STRIDE_LMTR_PLOT_SCRIPT) + " " + tmp + " " + o.png;
+      if (std::system(cmd.c_str()) != 0) {
+        std::fprintf(stderr, "stride_bench lmtr: plotting failed: %s\n", cmd.c_str());
+        return 1;
+      }
+      if (o.out_json.empty()) std::remove(tmp.c_str());
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stride_bench lmtr: error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace stride::lmtr_tools

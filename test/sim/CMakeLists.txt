@@ -16,3 +16,9 @@ add_dependencies(test_sim_lockstep stride_sim stride_sim_pd_peer)
 stride_add_gtest(test_simulator LABEL unit
   SOURCES test_simulator.cpp
   LIBS stride_sim_core mujoco::mujoco)
+
+# The robot side of the HAL through the LCM contract alone (stride_sim, or STRIDE_HAL_PEER).
+stride_add_gtest(test_hal_conformance LABEL sil TIMEOUT 120
+  SOURCES test_hal_conformance.cpp
+  LIBS stride_robot stride_lcm_types)
+add_dependencies(test_hal_conformance stride_sim)

@@ -10,6 +10,7 @@ namespace {
 const stride::bench::Subcommand kSubcommands[] = {
     {"planner", "trajectory optimizer on the benchmark tasks (tools/bench/cases)", stride::bench::runPlanner},
     {"perception", "perception update per 6 Hz cycle on simulated depth of a stepping course", stride::bench::runPerception},
+    {"wbc", "whole-body controller QP build and solve per tick on recorded states", stride::bench::runWbc},
 };
 
 int usage() {

@@ -1,3 +1,10 @@
-# The MPC side of the runtime: plan hand-over to the WBC, state prediction, the MPC task.
+# The MPC side of the runtime: plan hand-over to the WBC (PlanBuffer), the state history, the MPC
+# task and the WBC's plan reference.
 add_library(stride_mpc_runtime INTERFACE)
 target_include_directories(stride_mpc_runtime INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+if(TARGET stride_mpc AND EXISTS ${CMAKE_SOURCE_DIR}/runtime/onboard/CMakeLists.txt)  # links stride_onboard_core by name
+  add_library(stride_mpc_task src/mpc_runtime.cpp)
+  target_link_libraries(stride_mpc_task PUBLIC stride_mpc_runtime stride_mpc stride_onboard_core)
+  stride_target_warnings(stride_mpc_task)
+endif()

@@ -1,0 +1,126 @@
+#pragma once
+// The MPC thread's side of the runtime, and how the 400 Hz WBC thread uses its plans.
+//
+//   StateHistory        the WBC thread records every measured state; the MPC reads the state of a
+//                       given time (lockstep: exactly that tick, waiting for it; real time: newest)
+//   MpcRuntime          release(t_k) at rate f plans the segment starting at t_{k+1} = t_k + 1/f:
+//                       its iteration i reads the state at t_k + (i+1) dt_i (lockstep), so the plan
+//                       depends on sim time alone; accepted plans go into the PlanBuffer, failed or
+//                       late ones are counted as fallbacks (the previous plan stays in force)
+//   PlanReferenceSource samples the active plan at each WBC tick; with no plan in force it stands
+//                       (before the first plan: the stand-up; after the last plan ran out: hold its end)
+//
+// Lockstep determinism: the WBC tick at t_{k+1} waits until cycle k has finished, so every run of
+// a scenario executes the same plans at the same ticks, however fast this machine is.
+
+#include <stride/mpc/mpc_controller.hpp>
+#include <stride/runtime/clock.hpp>
+#include <stride/runtime/plan_buffer.hpp>
+#include <stride/runtime/wbc_loop.hpp>
+#include <stride/wbc/stand_reference.hpp>
+
+#include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <vector>
+
+namespace stride::runtime {
+
+class StateHistory {
+ public:
+  explicit StateHistory(size_t capacity = 4096);
+  // WBC thread: one call per tick, times increasing. No allocation.
+  void push(const wbc::WbcState& state);
+  // Newest state with time <= t (false if none). Any thread.
+  bool at(double t, wbc::WbcState* out) const;
+  bool latest(wbc::WbcState* out) const;
+  // Blocks until a state with time >= t was pushed, or stop(). False when stopped.
+  bool waitFor(double t);
+  void stop();
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<wbc::WbcState> ring_;
+  size_t head_ = 0, count_ = 0;
+  double newest_ = -1e300;
+  bool stopped_ = false;
+};
+
+struct MpcRuntimeConfig {
+  double rate_hz = 10.0;
+  double start_s = 1.5;        // first release (after the stand-up); its plan starts at start_s + 1/f
+  bool lockstep = true;
+  mpc::MpcConfig mpc;
+};
+
+struct MpcCounters {
+  int64_t cycles = 0, accepted = 0, failed = 0, late = 0, fallbacks = 0, goal_clamped = 0;
+  std::vector<double> solve_ms;   // per cycle, Ipopt wall time
+  std::vector<int> iterations;    // per cycle
+};
+
+class MpcRuntime {
+ public:
+  using GoalFn = std::function<mpc::UserGoal(double t)>;
+  using TerrainFn = std::function<terrain::TerrainPtr(double t)>;
+  using CycleFn = std::function<void(const mpc::CycleReport&, const mpc::MpcPlan* plan)>;
+
+  MpcRuntime(const MpcRuntimeConfig& config, const robot::RobotDescription& robot, mpc::MpcController* controller,
+             RuntimeClock* clock, StateHistory* history, PlanBuffer<mpc::MpcPlan>* plans, GoalFn goal, TerrainFn terrain,
+             CycleFn on_cycle);
+
+  // The PeriodicTask body, released at t_k on the runtime clock.
+  void release(Nanos t_k);
+  // WBC thread, lockstep only: blocks until every cycle whose plan starts at or before t is done.
+  void waitForPlansUpTo(double t);
+  void stop();
+
+  double period() const { return 1.0 / config_.rate_hz; }
+  const MpcRuntimeConfig& config() const { return config_; }
+  // Read after the threads joined.
+  const MpcCounters& counters() const { return counters_; }
+
+ private:
+  class Updates;
+  MpcRuntimeConfig config_;
+  const robot::RobotDescription& robot_;
+  mpc::MpcController* controller_;
+  RuntimeClock* clock_;
+  StateHistory* history_;
+  PlanBuffer<mpc::MpcPlan>* plans_;
+  GoalFn goal_;
+  TerrainFn terrain_;
+  CycleFn on_cycle_;
+  std::shared_ptr<const mpc::MpcPlan> current_;  // the newest accepted plan (MPC thread)
+  MpcCounters counters_;
+  int64_t k_ = 0;
+  std::mutex done_mutex_;
+  std::condition_variable done_cv_;
+  double done_through_;  // t_next of the newest finished cycle
+  bool stopped_ = false;
+};
+
+class PlanReferenceSource final : public ReferenceSource {
+ public:
+  PlanReferenceSource(const robot::RobotDescription& robot, const planner::PlannerModel& model,
+                      const wbc::StandMotion& stand_up, PlanBuffer<mpc::MpcPlan>* plans, StateHistory* history,
+                      MpcRuntime* lockstep_barrier);
+  void sample(double t, const wbc::WbcState& state, const wbc::FootArray& feet, wbc::WbcReference* ref) override;
+  int64_t holdEvents() const { return hold_events_; }
+  bool planInForce() const { return plan_in_force_; }
+
+ private:
+  const robot::RobotDescription& robot_;
+  const planner::PlannerModel& model_;
+  PlanBuffer<mpc::MpcPlan>* plans_;
+  StateHistory* history_;
+  MpcRuntime* barrier_;
+  wbc::StandReference stand_up_;
+  wbc::StandReference hold_;
+  bool holding_ = false, plan_in_force_ = false, had_plan_ = false;
+  int64_t hold_events_ = 0;
+};
+
+}  // namespace stride::runtime

@@ -1,0 +1,203 @@
+#include "stride/runtime/mpc_runtime.hpp"
+
+#include <cmath>
+
+namespace stride::runtime {
+
+// ---------------------------------------------------------------- StateHistory
+
+StateHistory::StateHistory(size_t capacity) : ring_(std::max<size_t>(capacity, 16)) {}
+
+void StateHistory::push(const wbc::WbcState& s) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ring_[head_] = s;
+    head_ = (head_ + 1) % ring_.size();
+    count_ = std::min(count_ + 1, ring_.size());
+    newest_ = s.time;
+  }
+  cv_.notify_all();
+}
+
+bool StateHistory::at(double t, wbc::WbcState* out) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (size_t k = 0; k < count_; ++k) {  // newest first
+    const wbc::WbcState& s = ring_[(head_ + ring_.size() - 1 - k) % ring_.size()];
+    if (s.time <= t + 1e-9) {
+      *out = s;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool StateHistory::latest(wbc::WbcState* out) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (count_ == 0) return false;
+  *out = ring_[(head_ + ring_.size() - 1) % ring_.size()];
+  return true;
+}
+
+bool StateHistory::waitFor(double t) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  cv_.wait(lock, [&] { return stopped_ || newest_ >= t - 1e-9; });
+  return !stopped_;
+}
+
+void StateHistory::stop() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopped_ = true;
+  }
+  cv_.notify_all();
+}
+
+// ---------------------------------------------------------------- MpcRuntime
+
+// Measurements for the in-solver updates. Lockstep: iteration i reads the state at the fixed sim
+// time t_k + (i + 1) * period / (N + 2), rounded to the control tick (so it never reaches t_{k+1},
+// which the WBC does not pass before this cycle ends). Real time: the newest state.
+class MpcRuntime::Updates final : public mpc::MeasurementSource {
+ public:
+  Updates(MpcRuntime* rt, double t_k) : rt_(rt), t_k_(t_k) {}
+  bool measurementForIteration(int iteration, mpc::Measurement* m) override {
+    wbc::WbcState s;
+    if (rt_->config_.lockstep) {
+      const double T = rt_->period(), tick = 0.0025;
+      const int N = rt_->config_.mpc.solver.max_iterations;
+      double t = t_k_ + (iteration + 1) * T / (N + 2);
+      t = std::min(std::round(t / tick) * tick, t_k_ + T - tick);
+      if (!rt_->history_->waitFor(t) || !rt_->history_->at(t, &s)) return false;
+    } else if (!rt_->history_->latest(&s)) {
+      return false;
+    }
+    *m = mpc::measure(s, rt_->robot_, rt_->controller_->model());
+    return true;
+  }
+
+ private:
+  MpcRuntime* rt_;
+  double t_k_;
+};
+
+MpcRuntime::MpcRuntime(const MpcRuntimeConfig& config, const robot::RobotDescription& robot, mpc::MpcController* controller,
+                       RuntimeClock* clock, StateHistory* history, PlanBuffer<mpc::MpcPlan>* plans, GoalFn goal,
+                       TerrainFn terrain, CycleFn on_cycle)
+    : config_(config),
+      robot_(robot),
+      controller_(controller),
+      clock_(clock),
+      history_(history),
+      plans_(plans),
+      goal_(std::move(goal)),
+      terrain_(std::move(terrain)),
+      on_cycle_(std::move(on_cycle)),
+      done_through_(config.start_s) {
+  if (!(config.rate_hz > 0.0)) throw std::invalid_argument("MpcRuntime: rate_hz must be > 0");
+  counters_.solve_ms.reserve(100000);
+  counters_.iterations.reserve(100000);
+}
+
+void MpcRuntime::release(Nanos t_k_ns) {
+  const double t_k = toSeconds(t_k_ns), t_next = t_k + period();
+  mpc::CycleReport report;
+  std::shared_ptr<const mpc::MpcPlan> plan;
+  wbc::WbcState s;
+  const bool have_state = (!config_.lockstep || history_->waitFor(t_k)) && history_->at(t_k, &s);
+  if (have_state) {
+    const mpc::Measurement now = mpc::measure(s, robot_, controller_->model());
+    Updates updates(this, t_k);
+    plan = controller_->cycle(k_, t_next, now, &updates, goal_(t_k), terrain_(t_k), current_.get(), &report);
+    ++counters_.cycles;
+    counters_.solve_ms.push_back(report.stats.solve_ms);
+    counters_.iterations.push_back(report.stats.iterations);
+    if (report.goal_clamped) ++counters_.goal_clamped;
+    if (plan && !config_.lockstep && toSeconds(clock_->now()) > t_next) {
+      ++counters_.late;
+      report.accepted = false;
+      report.reason = "late: finished after the plan's start";
+      plan.reset();
+    }
+    if (plan) {
+      ++counters_.accepted;
+      plans_->publish(plan);
+      current_ = plan;
+    } else {
+      if (report.reason.rfind("late", 0) != 0) ++counters_.failed;
+      ++counters_.fallbacks;
+    }
+    if (on_cycle_) on_cycle_(report, plan.get());
+    ++k_;
+  }
+  {
+    std::lock_guard<std::mutex> lock(done_mutex_);
+    done_through_ = std::max(done_through_, t_next);
+  }
+  done_cv_.notify_all();
+}
+
+void MpcRuntime::waitForPlansUpTo(double t) {
+  if (!config_.lockstep) return;
+  const double T = period();
+  if (t < config_.start_s + T - 1e-9) return;
+  const double required = config_.start_s + T * std::floor((t - config_.start_s) / T + 1e-9);
+  std::unique_lock<std::mutex> lock(done_mutex_);
+  done_cv_.wait(lock, [&] { return stopped_ || done_through_ >= required - 1e-9; });
+}
+
+void MpcRuntime::stop() {
+  {
+    std::lock_guard<std::mutex> lock(done_mutex_);
+    stopped_ = true;
+  }
+  done_cv_.notify_all();
+  history_->stop();
+}
+
+// ---------------------------------------------------------------- PlanReferenceSource
+
+PlanReferenceSource::PlanReferenceSource(const robot::RobotDescription& robot, const planner::PlannerModel& model,
+                                         const wbc::StandMotion& stand_up, PlanBuffer<mpc::MpcPlan>* plans,
+                                         StateHistory* history, MpcRuntime* lockstep_barrier)
+    : robot_(robot),
+      model_(model),
+      plans_(plans),
+      history_(history),
+      barrier_(lockstep_barrier),
+      stand_up_(robot, stand_up),
+      hold_(robot, [] {
+        wbc::StandMotion m;
+        m.stand_up_duration_s = 0.5;
+        return m;
+      }()) {}
+
+void PlanReferenceSource::sample(double t, const wbc::WbcState& state, const wbc::FootArray& feet, wbc::WbcReference* ref) {
+  history_->push(state);
+  if (barrier_) barrier_->waitForPlansUpTo(t);
+  const mpc::MpcPlan* p = plans_->active(t);
+  if (p && p->covers(t)) {
+    *ref = mpc::toReference(*p, t, model_);
+    plan_in_force_ = had_plan_ = true;
+    holding_ = false;
+    return;
+  }
+  plan_in_force_ = false;
+  if (!had_plan_) {
+    if (!stand_up_.started()) stand_up_.start(t, state, feet);
+    stand_up_.sample(t, ref);
+    return;
+  }
+  if (!holding_) {
+    // The last plan ran out (every foot ends a plan in stance): stand where the robot is.
+    wbc::FootArray now;
+    const Eigen::Matrix3d R = state.base_quat.toRotationMatrix();
+    for (int i = 0; i < wbc::kNumLegs; ++i)
+      now[static_cast<size_t>(i)] = state.base_pos + R * robot_.footPositionBase(i, state.q.segment<3>(3 * i));
+    hold_.start(t, state, now);
+    holding_ = true;
+    ++hold_events_;
+  }
+  hold_.sample(t, ref);
+}
+
+}  // namespace stride::runtime

@@ -144,10 +144,10 @@ void WbcLoop::run() {
   stats_.failed_solves = 0;
   SensorFrame frame;
   bool have_frame = false;
-  if (!clock_->lockstep()) {
-    stats_.rt_priority = applyRealtimeScheduling(options_.rt_priority, options_.cpu);
-    stats_.memory_locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-  }
+  // The same thread in both modes: SCHED_FIFO and locked memory where permitted (in lockstep it
+  // only shortens the handshake; the result does not depend on it).
+  stats_.rt_priority = applyRealtimeScheduling(options_.rt_priority, options_.cpu);
+  stats_.memory_locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
   if (clock_->lockstep()) {
     auto* lockstep = static_cast<LockstepClock*>(clock_);
     Nanos wait = options_.startup_timeout;

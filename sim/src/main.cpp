@@ -62,6 +62,7 @@ struct Args {
   double max_wall_s = 0.0;
   double lockstep_timeout_s = 10.0;
   double startup_timeout_s = 30.0;
+  std::optional<double> tripped_timeout_s;
   double watchdog_ms = 10.0;
   double damping_kd = 3.0;
   std::string trajectory_out;
@@ -85,6 +86,8 @@ const char* kUsage =
     "  --max-wall-s S              stop after S wall seconds (0 = no limit)\n"
     "  --lockstep-timeout-s S      wall wait for a command in lockstep before damping that tick (default 10)\n"
     "  --startup-timeout-s S       lockstep wait for the first command, state 0 re-sent every 0.1 s (default 30)\n"
+    "  --tripped-timeout-s S       lockstep: after a watchdog trip, wait only this long per tick until a\n"
+    "                              command arrives again (default: --lockstep-timeout-s)\n"
     "  --watchdog-ms MS            realtime: a command older than this -> damping (default 10)\n"
     "  --damping-kd KD             joint damping gain of MODE_DAMPING and the watchdog (default 3 N m s/rad)\n"
     "  --trajectory-out PATH       CSV of the executed base trajectory, one row per tick\n"
@@ -146,6 +149,8 @@ Args parseArgs(int argc, char** argv) {
       a.lockstep_timeout_s = parseDouble(opt, value(), 1e-4, 1e6);
     } else if (opt == "--startup-timeout-s") {
       a.startup_timeout_s = parseDouble(opt, value(), 1e-4, 1e6);
+    } else if (opt == "--tripped-timeout-s") {
+      a.tripped_timeout_s = parseDouble(opt, value(), 1e-4, 1e6);
     } else if (opt == "--watchdog-ms") {
       a.watchdog_ms = parseDouble(opt, value(), 2.5, 1e6);
     } else if (opt == "--damping-kd") {
@@ -466,7 +471,7 @@ int main(int argc, char** argv) {
     publishState();
 
     if (args.mode == "lockstep") {
-      bool first = true;
+      bool first = true, tripped = false;
       while (sim.seq() < total_ticks) {
         if (g_stop) { stop_reason = "signal"; break; }
         if (wallLimitHit()) { stop_reason = "max_wall"; break; }
@@ -474,7 +479,10 @@ int main(int argc, char** argv) {
         inbox.min_state_seq = inbox.max_state_seq = sim.seq();
         inbox.accepted_now = false;
         const auto wait_start = SteadyClock::now();
-        const double timeout = first ? args.startup_timeout_s : args.lockstep_timeout_s;
+        // A peer that went silent is not waited for at full length on every tick.
+        const double timeout = first     ? args.startup_timeout_s
+                               : tripped ? args.tripped_timeout_s.value_or(args.lockstep_timeout_s)
+                                         : args.lockstep_timeout_s;
         const auto deadline = wait_start + std::chrono::duration_cast<SteadyClock::duration>(
                                                std::chrono::duration<double>(timeout));
         auto resend = wait_start + std::chrono::milliseconds(100);
@@ -492,6 +500,7 @@ int main(int argc, char** argv) {
           ++watchdog_trips;
           sim.holdDamping();
         }
+        tripped = !inbox.accepted_now;
         if (sim.dampingHeld()) ++damping_ticks;
         first = false;
         sim.tick();

@@ -158,6 +158,19 @@ TEST(SimLockstep, DeadPeerTripsTheWatchdogEveryTick) {
   EXPECT_EQ(j["commands_accepted"], 0);
 }
 
+TEST(SimLockstep, SilentPeerAfterATripIsWaitedForOnlyBriefly) {
+  // Commands until state 80, then silence: the first missing one is waited for 0.3 s, the
+  // remaining 119 ticks 2 ms each (without --tripped-timeout-s they would take 36 s).
+  const SimRun r = runWithPeer({"--scenario", kScenarios + "stand.yaml", "--duration", "0.5", "--lockstep-timeout-s",
+                                "0.3", "--tripped-timeout-s", "0.002"},
+                               {"--stop-at-seq", "80"});
+  ASSERT_EQ(r.sim_rc, 0);
+  EXPECT_EQ(r.sim["commands_accepted"], 80);
+  EXPECT_EQ(r.sim["watchdog_trips"], 120);
+  EXPECT_EQ(r.sim["damping_ticks"], 120);
+  EXPECT_LT(r.sim["wall_time_s"].get<double>(), 3.0);
+}
+
 TEST(SimRealtime, StoppedCommandStreamLeadsToWatchdogDamping) {
   const SimRun r = runWithPeer({"--scenario", kScenarios + "stand.yaml", "--mode", "realtime", "--duration", "1.0"},
                             {"--stop-at-seq", "160"});

@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <new>
 #include <cstdlib>
 #include <cstdio>
 #include <fstream>
@@ -223,4 +225,49 @@ TEST(PlannerHessian, MatchesFiniteDifferencesOfTheLagrangianGradient) {
     EXPECT_LE(worst, planar ? 1e-5 : 1e-2) << name << ": " << where;
     EXPECT_LE(outside, planar ? 1e-5 : 1e-2) << name << ": curvature outside the Hessian pattern";
   }
+}
+
+// Allocation counter for the evaluation-without-allocation check below (global new/delete
+// replaced by malloc/free, which GCC's mismatch warning cannot see through).
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+namespace {
+std::atomic<long> g_allocations{0};
+bool g_counting = false;
+}  // namespace
+// glibc: interpose malloc too, so Eigen's aligned_malloc (which bypasses operator new) is seen.
+extern "C" void* __libc_malloc(std::size_t);
+extern "C" void* malloc(std::size_t n) {
+  if (g_counting) ++g_allocations;
+  return __libc_malloc(n);
+}
+void* operator new(std::size_t n) {
+  if (void* p = std::malloc(n ? n : 1)) return p;  // counted in malloc
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+TEST(PlannerEvaluation, DoesNotAllocate) {
+  const auto tf = test::loadCase("trot_step_up_box");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  const auto x = init::naiveGuess(p);
+  std::vector<double> g(p.numConstraints()), grad(x.size()), jac(p.jacobianNonZeros()), hess(p.hessianNonZeros()),
+      lambda(p.numConstraints(), 0.3);
+  p.jacobianValues(x.data(), jac.data());  // warm
+  g_allocations = 0;
+  g_counting = true;
+  const double c = p.cost(x.data());
+  p.costGradient(x.data(), grad.data());
+  p.constraints(x.data(), g.data());
+  p.jacobianValues(x.data(), jac.data());
+  p.hessianValues(x.data(), 1.0, lambda.data(), hess.data());
+  g_counting = false;
+  EXPECT_TRUE(std::isfinite(c));
+  EXPECT_EQ(g_allocations.load(), 0);
+  // The counter does see allocations.
+  g_counting = true;
+  std::vector<double> probe(1000);
+  g_counting = false;
+  EXPECT_GT(g_allocations.load(), 0);
+  EXPECT_EQ(probe.size(), 1000u);
 }

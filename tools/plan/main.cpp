@@ -36,8 +36,9 @@ int usage(const char* msg) {
 int main(int argc, char** argv) {
   std::string task_path, out_path, png_path;
   int max_iter = -1, print_level = 0;
-  bool plot = true, report_rows = false, exact_hessian = false;
+  bool plot = true, report_rows = false, exact_hessian = false, cost_hessian = false;
   planner::PlannerParams params;
+  init::NaiveGuessOptions guess_opt;
   std::vector<std::pair<std::string, std::string>> ipopt_options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -52,7 +53,9 @@ int main(int argc, char** argv) {
       else if (a == "--print-level") print_level = std::stoi(next());
       else if (a == "--no-plot") plot = false;
       else if (a == "--lbfgs") exact_hessian = false;
+      else if (a == "--cubic-guess") guess_opt.base_profile = init::NaiveGuessOptions::BaseProfile::kCubic;
       else if (a == "--exact-hessian") exact_hessian = true;
+      else if (a == "--cost-hessian") exact_hessian = cost_hessian = true;
       else if (a == "--param") {
         const std::string kv = next();
         const auto eq = kv.find('=');
@@ -81,12 +84,13 @@ int main(int argc, char** argv) {
     if (out_path.empty()) out_path = tf.name + ".plan.json";
     if (png_path.empty()) png_path = tf.name + ".plan.png";
     planner::TrajectoryProblem problem(model, params, tf.task);
-    const std::vector<double> guess = init::naiveGuess(problem);
+    const std::vector<double> guess = init::naiveGuess(problem, guess_opt);
     planner::SolverOptions opt;
     opt.max_iterations = max_iter >= 0 ? max_iter : tf.max_iterations;
     opt.print_level = print_level;
     opt.ipopt_options = ipopt_options;
     opt.exact_hessian = exact_hessian;
+    opt.objective_only_hessian = cost_hessian;
     const planner::SolveResult r = planner::solve(problem, guess, opt);
     if (report_rows) {
       std::vector<double> g(problem.numConstraints()), lo(g.size()), hi(g.size());

@@ -1,6 +1,7 @@
 #include <stride/init/naive_guess.hpp>
 
 #include <stride/planner/euler.hpp>
+#include <stride/spline/hermite.hpp>
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -12,7 +13,7 @@ namespace stride::init {
 
 using namespace stride::planner;
 
-std::vector<double> naiveGuess(const TrajectoryProblem& problem) {
+std::vector<double> naiveGuess(const TrajectoryProblem& problem, const NaiveGuessOptions& options) {
   const ProblemLayout& L = *problem.layout();
   const Task& task = problem.task();
   const PlannerModel& m = L.model;
@@ -44,14 +45,31 @@ std::vector<double> naiveGuess(const TrajectoryProblem& problem) {
   const Vec3 e0 = task.start.euler;
   const Vec3 e1(0.0, 0.0, yaw1);
   const Vec3 r1(task.goal.x, task.goal.y, z_goal);
+  const Vec3 v0 = task.start.linear_velocity;
+  const Vec3 ed0 = euler::rateMatrix<double>(e0).lu().solve(task.start.angular_velocity);
+  const Vec3 v1 = task.goal.stop ? Vec3::Zero() : Vec3((r1 - r0) / T);
+  const Vec3 ed1 = task.goal.stop ? Vec3::Zero() : Vec3((e1 - e0) / T);
+  const bool cubic = options.base_profile == NaiveGuessOptions::BaseProfile::kCubic;
+  // Base acceleration of the guess at time t (for forces that match it).
+  auto baseAcc = [&](double t) -> Vec3 {
+    if (!cubic) return Vec3::Zero();
+    const spline::HermiteBasis b = spline::hermiteBasis(std::clamp(t, 0.0, T), T);
+    return b.acc.apply<Vec3>(r0, v0, r1, v1);
+  };
   for (int k = 0; k < L.num_base_nodes; ++k) {
     const double s = static_cast<double>(k) / (L.num_base_nodes - 1);
     const bool first = k == 0, last = k == L.num_base_nodes - 1;
-    const Vec3 r = r0 + s * (r1 - r0), e = e0 + s * (e1 - e0);
+    Vec3 r = r0 + s * (r1 - r0), e = e0 + s * (e1 - e0);
     Vec3 v = (r1 - r0) / T, ed = (e1 - e0) / T;
-    if (first) {
-      v = task.start.linear_velocity;
-      ed = euler::rateMatrix<double>(e0).lu().solve(task.start.angular_velocity);
+    if (cubic) {
+      const spline::HermiteBasis b = spline::hermiteBasis(s * T, T);
+      r = b.pos.apply<Vec3>(r0, v0, r1, v1);
+      v = b.vel.apply<Vec3>(r0, v0, r1, v1);
+      e = b.pos.apply<Vec3>(e0, ed0, e1, ed1);
+      ed = b.vel.apply<Vec3>(e0, ed0, e1, ed1);
+    } else if (first) {
+      v = v0;
+      ed = ed0;
     } else if (last && task.goal.stop) {
       v.setZero();
       ed.setZero();
@@ -104,20 +122,23 @@ std::vector<double> naiveGuess(const TrajectoryProblem& problem) {
     // Forces: weight shared among the feet in contact at each node's time.
     const int P = prm.force_polys_per_stance;
     const double st1 = b[foot_var::kStance1Duration], st2 = T - t_td[i];
-    auto forceAt = [&](double t) {
+    // In units of m g: (r'' + g z) / (g n) per foot in contact.
+    auto forceAt = [&](double t) -> Vec3 {
       const double tc = std::clamp(t, 0.0, T - 1e-9);
       int n = 0;
       for (int j = 0; j < kNumFeet; ++j) n += inContact(j, tc) ? 1 : 0;
-      return 1.0 / std::max(n, 1);
+      return (baseAcc(tc) + Vec3(0, 0, m.gravity)) / (m.gravity * std::max(n, 1));
     };
     for (int k = 0; k < f.stance1_force_nodes; ++k) {
       const int q = f.starts_in_swing ? k + 1 : k;
       const double t = f.t_start + q * st1 / P;
-      b[foot_var::kForces + 6 * k + 2] = forceAt(t);
+      const Vec3 fv = forceAt(t);
+      for (int d = 0; d < 3; ++d) b[foot_var::kForces + 6 * k + d] = fv[d];
     }
     for (int k = 0; k < f.stance2_force_nodes; ++k) {
       const double t = t_td[i] + (k + 1) * st2 / P;
-      b[foot_var::kForces + 6 * (f.stance1_force_nodes + k) + 2] = forceAt(t);
+      const Vec3 fv = forceAt(t);
+      for (int d = 0; d < 3; ++d) b[foot_var::kForces + 6 * (f.stance1_force_nodes + k) + d] = fv[d];
     }
   }
   return x;

@@ -132,7 +132,7 @@ class Tnlp final : public Ipopt::TNLP {
         jCol[k] = c[static_cast<size_t>(k)];
       }
     } else {
-      problem_.hessianValues(x, obj_factor, lambda, values);
+      problem_.hessianValues(x, obj_factor, lambda, values, !options_.objective_only_hessian);
     }
     return true;
   }

@@ -307,7 +307,9 @@ struct TrajectoryProblem::Impl {
   mutable std::array<Eigen::MatrixXd, kNumFeet> Hff;  // foot block x foot block
   mutable std::array<Eigen::MatrixXd, kNumFeet> Hfb;  // foot block x base
   std::vector<const double*> hess_src;
-  void hessAll(const double* x, double sigma, const double* lambda) const;
+  mutable std::array<Eigen::MatrixXd, kNumFeet> scratch_ff;                         // foot x foot
+  mutable std::array<Eigen::Matrix<double, Eigen::Dynamic, 3>, kNumFeet> scratch_f3;  // foot x 3
+  void hessAll(const double* x, double sigma, const double* lambda, bool with_constraints) const;
 
   void evalAll(const double* x, double* g, JacWriter* w) const;
   void setTarget(const InitialStateTarget& t) {
@@ -609,6 +611,8 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
   for (int i = 0; i < kNumFeet; ++i) {
     I.Hff[i].setZero(L->feet[i].size, L->feet[i].size);
     I.Hfb[i].setZero(L->feet[i].size, NB);
+    I.scratch_ff[i].setZero(L->feet[i].size, L->feet[i].size);
+    I.scratch_f3[i].setZero(L->feet[i].size, 3);
   }
   auto addEntry = [&](int r, int c, const double* src) {
     hess_rows_.push_back(r);
@@ -642,8 +646,9 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
   }
 }
 
-void TrajectoryProblem::hessianValues(const double* x, double obj_factor, const double* lambda, double* values) const {
-  impl_->hessAll(x, obj_factor, lambda);
+void TrajectoryProblem::hessianValues(const double* x, double obj_factor, const double* lambda, double* values,
+                                      bool with_constraints) const {
+  impl_->hessAll(x, obj_factor, lambda, with_constraints);
   const auto& src = impl_->hess_src;
   for (size_t k = 0; k < src.size(); ++k) values[k] = *src[k];
 }
@@ -1067,7 +1072,7 @@ void TrajectoryProblem::Impl::evalAll(const double* x, double* g, JacWriter* w) 
 
 
 // ---------------------------------------------------------------------------------------------
-void TrajectoryProblem::Impl::hessAll(const double* x, double sigma, const double* lam) const {
+void TrajectoryProblem::Impl::hessAll(const double* x, double sigma, const double* lam, bool with_constraints) const {
   const ProblemLayout& Ly = *L;
   const PlannerModel& model = Ly.model;
   const PlannerParams& params = Ly.params;
@@ -1104,6 +1109,8 @@ void TrajectoryProblem::Impl::hessAll(const double* x, double sigma, const doubl
         Hff[i].block<2, 2>(off, off) += sigma * params.w_foothold * 0.5 * (Hc + Hc.transpose());
       }
   }
+
+  if (!with_constraints) return;
 
   // Base-local (24 = nodes k, k+1 x 12 components) helpers.
   using Mat24 = Eigen::Matrix<double, 24, 24>;
@@ -1175,11 +1182,15 @@ void TrajectoryProblem::Impl::hessAll(const double* x, double sigma, const doubl
       const Vec3 w_p = -grav * fe.pos.cross(lam_a);
       f.force.addWeightedHessian(pb, smp.t, w_f, &Hff[i]);
       f.motion.addWeightedHessian(pb, smp.t, w_p, &Hff[i]);
-      const Eigen::MatrixXd M = me.dpos.transpose() * C * fe.dpos;  // J_p^T C J_f
-      Hff[i] += M + M.transpose();
-      const Eigen::Matrix<double, Eigen::Dynamic, 3> FC = fe.dpos.transpose() * C.transpose();
+      Eigen::Matrix<double, Eigen::Dynamic, 3>& PC = scratch_f3[i];
+      Eigen::MatrixXd& M = scratch_ff[i];
+      PC.noalias() = me.dpos.transpose() * C;
+      M.noalias() = PC * fe.dpos;  // J_p^T C J_f
+      Hff[i] += M;
+      Hff[i] += M.transpose();
+      PC.noalias() = fe.dpos.transpose() * C.transpose();
       const int o = Ly.baseVar(smp.poly, 0);
-      Hfb[i].middleCols<24>(o) -= FC * Jr;
+      Hfb[i].middleCols<24>(o).noalias() -= PC * Jr;
     }
   }
 
@@ -1235,9 +1246,12 @@ void TrajectoryProblem::Impl::hessAll(const double* x, double sigma, const doubl
     addBase(smp.poly, Jb.transpose() * Hc * Jb);
     const Eigen::Matrix<double, 3, Eigen::Dynamic>& Jp = me.dpos;
     const Eigen::Matrix3d Hdd = Hc.block<3, 3>(3, 3);
-    Hff[smp.foot] += Jp.transpose() * Hdd * Jp;
+    Eigen::Matrix<double, Eigen::Dynamic, 3>& PH = scratch_f3[smp.foot];
+    PH.noalias() = Jp.transpose() * Hdd;
+    Hff[smp.foot].noalias() += PH * Jp;
     const int o = Ly.baseVar(smp.poly, 0);
-    Hfb[smp.foot].middleCols<24>(o) += Jp.transpose() * Hc.block<3, 6>(3, 0) * Jb;
+    const Eigen::Matrix<double, 3, 24> HJ = Hc.block<3, 6>(3, 0) * Jb;
+    Hfb[smp.foot].middleCols<24>(o).noalias() += Jp.transpose() * HJ;
     f.motion.addWeightedHessian(x + f.offset, smp.t, Vec3(mu * gc.tail<3>()), &Hff[smp.foot]);
   }
 

@@ -14,6 +14,13 @@
 
 namespace stride::init {
 
-std::vector<double> naiveGuess(const planner::TrajectoryProblem& problem);
+struct NaiveGuessOptions {
+  // kLinear: the paper's straight line at the mean velocity (velocity jumps at the ends).
+  // kCubic: one cubic Hermite per coordinate from the start state to the goal (at rest when the
+  // goal says stop), so the guess's accelerations are finite and the forces can match them.
+  enum class BaseProfile { kLinear, kCubic } base_profile = BaseProfile::kLinear;
+};
+
+std::vector<double> naiveGuess(const planner::TrajectoryProblem& problem, const NaiveGuessOptions& options = {});
 
 }  // namespace stride::init

@@ -116,7 +116,10 @@ class TrajectoryProblem {
   int hessianNonZeros() const { return static_cast<int>(hess_rows_.size()); }
   const std::vector<int>& hessianRows() const { return hess_rows_; }
   const std::vector<int>& hessianCols() const { return hess_cols_; }
-  void hessianValues(const double* x, double obj_factor, const double* lambda, double* values) const;
+  // with_constraints = false gives the cost's Hessian only (a constant, positive semi-definite
+  // metric: a Gauss-Newton-like model for this mostly-feasibility problem).
+  void hessianValues(const double* x, double obj_factor, const double* lambda, double* values,
+                     bool with_constraints = true) const;
 
   void setInitialStateTarget(const InitialStateTarget& target);
   const InitialStateTarget& initialStateTarget() const { return target_; }

@@ -20,6 +20,8 @@ struct SolverOptions {
   // eval_h (exact Hessian of the Lagrangian); measured slower here (indefinite, heavy inertia
   // correction), so the default is Ipopt's limited-memory quasi-Newton.
   bool exact_hessian = false;
+  // With exact_hessian: leave the constraints' curvature out (cost Hessian only).
+  bool objective_only_hessian = false;
   int limited_memory_max_history = 6; // used when exact_hessian is false
   int print_level = 0;
   // Warm start: warm_start_init_point with small bound pushes; duals are used when given.

@@ -77,3 +77,36 @@ TEST(PeriodicTask, LockstepReleasesFollowSimTime) {
   task.timing().drain(&samples);
   EXPECT_EQ(samples.size(), 4u);
 }
+
+TEST(PeriodicTask, LockstepJoinMakesASlowTaskDeterministic) {
+  // A 10 Hz task that takes 30 ms of wall time per release, driven by a fast lockstep loop: with
+  // the join (latency one tick), the loop at tick k + 1 always sees the result of release k.
+  LockstepClock clock;
+  std::atomic<std::int64_t> result{-1};
+  TaskOptions o;
+  o.name = "mpc";
+  o.period = 100000000;
+  PeriodicTask task(o, &clock, [&](Nanos t) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    result.store(t);
+  });
+  task.start();
+  const Nanos tick = 2500000;
+  std::vector<std::int64_t> seen;
+  for (Nanos t = 0; t <= 300000000; t += tick) {
+    clock.advanceTo(t);
+    ASSERT_TRUE(task.waitForReleasesUpTo(t - tick));
+    seen.push_back(result.load());
+  }
+  clock.stop();
+  task.stopAndJoin();
+  // Tick 0: nothing yet; ticks 1..40 see release 0; 41..80 release 0.1 s; ...
+  EXPECT_EQ(seen[0], -1);
+  EXPECT_EQ(seen[1], 0);
+  EXPECT_EQ(seen[40], 0);
+  EXPECT_EQ(seen[41], 100000000);
+  EXPECT_EQ(seen[81], 200000000);
+  EXPECT_EQ(seen[120], 200000000);
+  // A stopped task does not block.
+  EXPECT_FALSE(task.waitForReleasesUpTo(1000000000));
+}

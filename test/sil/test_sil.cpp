@@ -1,6 +1,8 @@
 // Scenario runs through stride_sil: standing, a scripted sway, a push, determinism, faults, and
 // the command line's errors. Each run is a few seconds of wall time.
+#include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
+#include <stride_lcm/timing_stats_t.hpp>
 
 #include <gtest/gtest.h>
 
@@ -9,6 +11,7 @@
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <string>
 
 namespace {
@@ -157,6 +160,48 @@ TEST(Sil, MalformedAndOutOfOrderMessagesAreRejectedAndCounted) {
   // Rejected messages change nothing: the executed trajectory is the clean run's.
   EXPECT_EQ(j["trajectory_digest"], clean.report["trajectory_digest"]);
   EXPECT_FALSE(j["fell"].get<bool>());
+}
+
+TEST(Sil, RecordsTheRunWithTimingTelemetry) {
+  const std::string log = std::string(STRIDE_BINARY_DIR) + "/sil_test_log.lcm";
+  std::remove(log.c_str());
+  const SilRun r = sil("--scenario " + scenario("stand.yaml") + " --duration 2.5 --no-depth --log " + log);
+  ASSERT_EQ(r.rc, 0) << r.out;
+  lcm::LogFile f(log, "r");
+  ASSERT_TRUE(f.good());
+  std::map<std::string, int> count;
+  int wbc_windows = 0;
+  while (const lcm::LogEvent* e = f.readNextEvent()) {
+    ++count[e->channel];
+    if (e->channel == "STRIDE_TIMING") {
+      stride_lcm::timing_stats_t m;
+      ASSERT_GE(m.decode(e->data, 0, e->datalen), 0);
+      if (m.thread_name == "wbc") {
+        ++wbc_windows;
+        EXPECT_DOUBLE_EQ(m.period_ms, 2.5);
+        EXPECT_GT(m.ticks, 0);
+        EXPECT_GE(m.exec_max_ms, m.exec_p50_ms);
+      }
+    }
+  }
+  EXPECT_GE(count["STRIDE_STATE"], 1001);
+  EXPECT_GE(count["STRIDE_COMMAND"], 1000);
+  EXPECT_GE(wbc_windows, 2);  // one per second of sim time, and the final one
+  EXPECT_GE(count["STRIDE_TIMING_SAMPLES"], 2);
+}
+
+TEST(Sil, RealTimeModeStands) {
+  // Both processes on the steady clock (no lockstep): slower than lockstep (wall = sim time),
+  // kept short. Tracking is looser than in lockstep because of the unsynchronized phases.
+  const SilRun r = sil("--scenario " + scenario("stand_sway.yaml") + " --realtime --duration 4 --no-depth");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  EXPECT_EQ(j["mode"], "realtime");
+  EXPECT_FALSE(j["fell"].get<bool>());
+  EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.02);
+  EXPECT_GT(j["sim"]["commands_accepted"].get<int>(), 1400);
+  std::printf("realtime: pos rmse %.3g m, watchdog trips %d, onboard stale ticks %d\n",
+              j["base_pos_rmse_m"].get<double>(), j["watchdog_trips"].get<int>(), j["onboard"]["stale_ticks"].get<int>());
 }
 
 TEST(Sil, CommandLineErrorsAreClear) {

@@ -51,6 +51,8 @@ const char* kUsage =
     "  --initial stand|crouch        initial pose (default stand; crouch: stand up first)\n"
     "  --lcm-url URL                 default udpm://239.255.76.67:<7700 + pid % 20000>?ttl=0\n"
     "  --no-depth                    the simulator does not publish depth frames\n"
+    "  --realtime                    both processes free-running on the steady clock (not lockstep:\n"
+    "                                no determinism, the sim's watchdog damps when commands are late)\n"
     "  --inject-faults               publish malformed, non-finite, duplicate and out-of-order\n"
     "                                states and bad commands during the run (counted in the report)\n"
     "  --stop-commands-at S          fault: the onboard stops commanding at sim time S\n"
@@ -73,7 +75,7 @@ struct Args {
   std::string scenario, gait, log, report, initial = "stand", lcm_url;
   std::optional<double> mpc_hz, duration, stop_commands_at;
   std::optional<unsigned long long> seed;
-  bool no_depth = false, inject = false;
+  bool no_depth = false, inject = false, realtime = false;
   double max_wall_s = 600;
 };
 
@@ -105,6 +107,7 @@ Args parse(int argc, char** argv) {
       if (a.initial != "stand" && a.initial != "crouch") usageError("--initial must be stand or crouch");
     } else if (opt == "--lcm-url") a.lcm_url = value();
     else if (opt == "--no-depth") a.no_depth = true;
+    else if (opt == "--realtime") a.realtime = true;
     else if (opt == "--inject-faults") a.inject = true;
     else if (opt == "--stop-commands-at") a.stop_commands_at = number(opt, value(), 0, 1e6);
     else if (opt == "--max-wall-s") a.max_wall_s = number(opt, value(), 1, 1e7);
@@ -320,6 +323,11 @@ int main(int argc, char** argv) {
   std::vector<std::string> onboard_cmd{binPath("stride_onboard"), "--scenario", args.scenario, "--gait", "stand",
                                        "--duration", std::to_string(duration), "--lcm-url", url,
                                        "--stream-end-timeout-s", "20"};
+  if (args.realtime) {
+    // The sim's duration decides; the onboard runs until its states stop.
+    onboard_cmd[6] = "0";
+    onboard_cmd.insert(onboard_cmd.end(), {"--mode", "realtime", "--stream-end-timeout-s", "0.5"});
+  }
   if (args.stop_commands_at) {
     onboard_cmd.push_back("--stop-commands-at");
     onboard_cmd.push_back(std::to_string(*args.stop_commands_at));
@@ -332,6 +340,7 @@ int main(int argc, char** argv) {
     sim_cmd.push_back(std::to_string(*args.seed));
   }
   if (args.no_depth) sim_cmd.push_back("--no-depth");
+  if (args.realtime) sim_cmd.insert(sim_cmd.end(), {"--mode", "realtime"});
 
   const auto wall_start = std::chrono::steady_clock::now();
   Child onboard = spawn(onboard_cmd, true);
@@ -364,6 +373,7 @@ int main(int argc, char** argv) {
   r["gait"] = stride::scenario::gaitName(gait);
   r["mpc_hz"] = args.mpc_hz ? nlohmann::json(*args.mpc_hz) : (sc.mpc_hz ? nlohmann::json(*sc.mpc_hz) : nlohmann::json(nullptr));
   r["mpc_active"] = false;
+  r["mode"] = args.realtime ? "realtime" : "lockstep";
   const double sim_time = s.value("sim_time_s", 0.0);
   r["sim_time_s"] = sim_time;
   r["wall_time_s"] = wall;

@@ -17,11 +17,12 @@ const char* kUsage =
     "usage: stride_onboard --scenario FILE [options]\n"
     "  --gait stand|walk|trot|lmtr  overrides the scenario's gait (only stand is implemented yet)\n"
     "  --mode lockstep|realtime     lockstep (default): one tick per state, sim time as the clock\n"
-    "  --duration S                 runtime seconds to run (default: the scenario's duration_s)\n"
+    "  --duration S                 runtime seconds to run (default: the scenario's duration_s;\n"
+    "                               0: until the state stream ends)\n"
     "  --lcm-url URL                default udpm://239.255.76.67:7667?ttl=0\n"
     "  --stand-up-s S               stand-up (min-jerk to the nominal height) duration (default 1)\n"
     "  --startup-timeout-s S        wait for the first state (default 30)\n"
-    "  --stream-end-timeout-s S     lockstep: no state this long ends the run (default 2)\n"
+    "  --stream-end-timeout-s S     no state this long ends the run (default 2)\n"
     "  --watchdog-ms MS             real time: no fresh state this long -> damping (default 10)\n"
     "  --stop-commands-at S         fault injection: stop sending commands at runtime time S\n";
 
@@ -60,7 +61,10 @@ int main(int argc, char** argv) {
       const std::string m = value();
       if (m != "lockstep" && m != "realtime") usageError("--mode must be lockstep or realtime");
       cfg.lockstep = m == "lockstep";
-    } else if (opt == "--duration") cfg.duration_s = number(opt, value(), 0.0025, 1e6);
+    } else if (opt == "--duration") {
+      cfg.duration_s = number(opt, value(), 0.0, 1e6);
+      if (cfg.duration_s == 0.0) cfg.duration_s = -1.0;  // until the stream ends
+    }
     else if (opt == "--lcm-url") cfg.lcm_url = value();
     else if (opt == "--stand-up-s") cfg.stand_up_s = number(opt, value(), 0.01, 60);
     else if (opt == "--startup-timeout-s") cfg.loop.startup_timeout = fromSeconds(number(opt, value(), 0.01, 1e5));

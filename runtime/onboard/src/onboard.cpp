@@ -73,7 +73,8 @@ std::string runOnboard(const OnboardConfig& config) {
   StandReferenceSource reference(description, motion);
 
   WbcLoopOptions loop = config.loop;
-  loop.duration_s = config.duration_s > 0 ? config.duration_s : config.scenario.duration_s;
+  // > 0: that long; 0: the scenario's duration; < 0: until the state stream ends.
+  loop.duration_s = config.duration_s > 0 ? config.duration_s : (config.duration_s < 0 ? 0.0 : config.scenario.duration_s);
   loop.settle_s = config.stand_up_s + config.settle_extra_s;
   WbcLoop wbc_loop(loop, &hal, clock.get(), &controller, &reference);
 

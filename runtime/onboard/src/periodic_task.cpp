@@ -26,11 +26,29 @@ PeriodicTask::PeriodicTask(const TaskOptions& options, RuntimeClock* clock, std:
 
 PeriodicTask::~PeriodicTask() { stopAndJoin(); }
 
-void PeriodicTask::start() { thread_ = std::thread(&PeriodicTask::run, this); }
+void PeriodicTask::start() {
+  {
+    std::lock_guard<std::mutex> lock(done_mutex_);
+    next_release_ = options_.first_release;
+    finished_ = false;
+  }
+  thread_ = std::thread(&PeriodicTask::run, this);
+}
+
+bool PeriodicTask::waitForReleasesUpTo(Nanos t) {
+  std::unique_lock<std::mutex> lock(done_mutex_);
+  done_cv_.wait(lock, [&] { return finished_ || next_release_ > t; });
+  return next_release_ > t;
+}
 
 void PeriodicTask::stopAndJoin() {
   stop_.store(true);
   if (thread_.joinable()) thread_.join();
+  {
+    std::lock_guard<std::mutex> lock(done_mutex_);
+    finished_ = true;
+  }
+  done_cv_.notify_all();
 }
 
 void PeriodicTask::run() {
@@ -63,7 +81,17 @@ void PeriodicTask::run() {
     }
     timing_.record(s);
     releases_.fetch_add(1);
+    {
+      std::lock_guard<std::mutex> lock(done_mutex_);
+      next_release_ = release;
+    }
+    done_cv_.notify_all();
   }
+  {
+    std::lock_guard<std::mutex> lock(done_mutex_);
+    finished_ = true;
+  }
+  done_cv_.notify_all();
 }
 
 }  // namespace stride::runtime

@@ -70,6 +70,9 @@ void WbcLoop::writeDamping(std::int64_t state_seq) {
 void WbcLoop::tick(const SensorFrame& frame, Nanos release, Nanos release_mono, bool fresh) {
   const Nanos begin = monotonicNow();
   const double t = toSeconds(clock_->lockstep() ? frame.utime * 1000 : release);
+  if (clock_->lockstep()) {
+    for (const Join& j : joins_) j.task->waitForReleasesUpTo(release - j.latency);
+  }
   if (on_tick) on_tick(clock_->now());
   const bool commanding = options_.stop_commands_after_s < 0 || t < options_.stop_commands_after_s;
   double max_qd = 0;
@@ -180,6 +183,8 @@ void WbcLoop::run() {
       const bool fresh = hal_->read(&newest, 0) == ReadStatus::Fresh;
       if (fresh) frame = newest;
       else ++stats_.stale_ticks;
+      // The robot side went away: end (the run's duration may be the peer's to decide).
+      if (!fresh && clock_->now() - frame.received > options_.stream_end_timeout) break;
       if (options_.duration_s > 0 && toSeconds(release) > options_.duration_s) break;
       tick(frame, release, mono, fresh);
       release += options_.period;

@@ -22,7 +22,7 @@ struct OnboardConfig {
   scenario::Scenario scenario;
   bool lockstep = true;
   std::string lcm_url;
-  double duration_s = 0.0;          // 0: the scenario's
+  double duration_s = 0.0;          // 0: the scenario's; < 0: until the state stream ends
   double stand_up_s = 1.0;
   double settle_extra_s = 1.0;      // errors count from stand-up end + this
   WbcLoopOptions loop;

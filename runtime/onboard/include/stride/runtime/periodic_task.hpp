@@ -8,6 +8,8 @@
 #include <stride/runtime/timing_recorder.hpp>
 
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
 #include <functional>
 #include <string>
 #include <thread>
@@ -34,6 +36,11 @@ class PeriodicTask {
   // Stops after the current release (the clock must be stopped too, or advance, to wake it).
   void stopAndJoin();
 
+  // Lockstep joins: blocks until every release at a runtime time <= t has finished (true), or
+  // the task stopped (false). The WBC loop calls it so that a plan started at tick k is used
+  // from tick k + 1 whatever the machine's speed (determinism). Never used in real time.
+  bool waitForReleasesUpTo(Nanos t);
+
   TimingRecorder& timing() { return timing_; }
   std::int64_t releases() const { return releases_.load(); }
   std::int64_t overrunsSkipped() const { return skipped_.load(); }
@@ -49,6 +56,10 @@ class PeriodicTask {
   std::atomic<bool> stop_{false};
   std::atomic<std::int64_t> releases_{0}, skipped_{0};
   std::atomic<bool> rt_applied_{false};
+  std::mutex done_mutex_;
+  std::condition_variable done_cv_;
+  Nanos next_release_ = 0;  // the release not yet finished (guarded by done_mutex_)
+  bool finished_ = false;
 };
 
 // Best effort: SCHED_FIFO at `priority` and CPU affinity for the calling thread. Returns whether

@@ -8,6 +8,7 @@
 
 #include <stride/runtime/clock.hpp>
 #include <stride/runtime/hal.hpp>
+#include <stride/runtime/periodic_task.hpp>
 #include <stride/runtime/timing_recorder.hpp>
 #include <stride/wbc/stand_reference.hpp>
 #include <stride/wbc/whole_body_controller.hpp>
@@ -46,7 +47,7 @@ struct WbcLoopOptions {
   Nanos period = 2500000;
   double duration_s = 0.0;           // stop after this runtime time (0: until the stream ends)
   Nanos startup_timeout = 30 * kNanosPerSecond;  // wall wait for the first frame
-  Nanos stream_end_timeout = 2 * kNanosPerSecond;  // lockstep: no frame this long after one -> end
+  Nanos stream_end_timeout = 2 * kNanosPerSecond;  // no frame this long after one -> end of the run
   Nanos watchdog = 10000000;         // real time: no fresh frame this long -> damping commands
   double stop_commands_after_s = -1; // fault injection: stop writing commands from this time
   double damping_kd = 3.0;           // N m s / rad of the damping command
@@ -87,9 +88,12 @@ class WbcLoop {
   const WbcLoopStats& stats() const { return stats_; }
   TimingRecorder& timing() { return timing_; }
   std::int64_t ticks() const { return ticks_.load(); }
-  // Called at the start of each tick with the runtime time (lockstep: after the clock advanced):
-  // the hook for releasing lockstep tasks that must see this tick.
+  // Called at the start of each tick with the runtime time (lockstep: after the clock advanced
+  // and the joins below): e.g. to hand the newest state to the MPC's input buffer.
   std::function<void(Nanos)> on_tick;
+  // Lockstep: before the tick at time t, wait until `task` finished every release at or before
+  // t - latency (the MPC with latency = one period: a plan started at tick k is used from k + 1).
+  void addLockstepJoin(PeriodicTask* task, Nanos latency) { joins_.push_back({task, latency}); }
 
  private:
   void tick(const SensorFrame& frame, Nanos release, Nanos release_mono, bool fresh);
@@ -110,6 +114,11 @@ class WbcLoop {
   wbc::WbcReference ref_;
   CommandFrame cmd_;
   std::int64_t tick_index_ = 0;
+  struct Join {
+    PeriodicTask* task;
+    Nanos latency;
+  };
+  std::vector<Join> joins_;
   bool in_watchdog_ = false;
   bool feet_valid_ = false;
   wbc::FootArray feet_{};

@@ -180,7 +180,9 @@ void WbcLoop::run() {
       if (!clock_->sleepUntil(release)) break;
       const Nanos mono = monotonicNow();
       SensorFrame newest;
-      const bool fresh = hal_->read(&newest, 0) == ReadStatus::Fresh;
+      // The robot side ticks on its own grid: a frame due just after the release is waited for
+      // (up to fresh_wait) rather than acting on the previous one.
+      const bool fresh = hal_->read(&newest, options_.fresh_wait) == ReadStatus::Fresh;
       if (fresh) frame = newest;
       else ++stats_.stale_ticks;
       // The robot side went away: end (the run's duration may be the peer's to decide).

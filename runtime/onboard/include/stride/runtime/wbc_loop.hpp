@@ -49,6 +49,7 @@ struct WbcLoopOptions {
   Nanos startup_timeout = 30 * kNanosPerSecond;  // wall wait for the first frame
   Nanos stream_end_timeout = 2 * kNanosPerSecond;  // no frame this long after one -> end of the run
   Nanos watchdog = 10000000;         // real time: no fresh frame this long -> damping commands
+  Nanos fresh_wait = 1000000;        // real time: wait this long after a release for a new frame
   double stop_commands_after_s = -1; // fault injection: stop writing commands from this time
   double damping_kd = 3.0;           // N m s / rad of the damping command
   double settle_s = 2.0;             // tracking errors are accumulated from this time on

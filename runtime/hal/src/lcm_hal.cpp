@@ -19,6 +19,8 @@ LcmHal::LcmHal(const std::string& url, const FrameCheckOptions& options, const R
   if (!clock_) throw std::runtime_error("LcmHal needs a clock");
   // Raw subscription: decoding here lets a malformed message be counted instead of dropped.
   lcm_->subscribe(stride_lcm::channels::kState, &LcmHal::onState, this);
+  stride_lcm::joint_command_t probe{};
+  encode_buffer_.resize(static_cast<size_t>(probe.getEncodedSize()));
 }
 
 LcmHal::~LcmHal() = default;
@@ -87,7 +89,10 @@ bool LcmHal::write(const CommandFrame& c) {
   std::copy(c.kp.begin(), c.kp.end(), msg.kp);
   std::copy(c.kd.begin(), c.kd.end(), msg.kd);
   HalCounters& k = validator_.counters();
-  if (lcm_->publish(stride_lcm::channels::kCommand, &msg) != 0) {
+  // Encoded into the buffer sized at construction: lcm-cpp's typed publish would allocate.
+  const int size = msg.getEncodedSize();
+  if (size > static_cast<int>(encode_buffer_.size()) || msg.encode(encode_buffer_.data(), 0, size) < 0 ||
+      lcm_->publish(stride_lcm::channels::kCommand, encode_buffer_.data(), static_cast<unsigned>(size)) != 0) {
     ++k.write_errors;
     return false;
   }

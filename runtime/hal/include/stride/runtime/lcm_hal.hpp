@@ -1,12 +1,14 @@
 #pragma once
 // The HAL over LCM: robot_state_t in on STRIDE_STATE, joint_command_t out on STRIDE_COMMAND
 // (channel names from stride_lcm/channels.hpp). Single-threaded: read() and write() are called
-// from the WBC thread; messages are handled inside read(). No allocation per frame beyond LCM's.
+// from the WBC thread; messages are handled inside read(). No C++ allocation per frame (LCM's C
+// internals and its receive thread are LCM's).
 
 #include <stride/runtime/hal.hpp>
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace lcm {
 class LCM;
@@ -38,6 +40,7 @@ class LcmHal final : public Hal {
   SensorFrame newest_{};
   bool have_new_ = false;
   std::int64_t command_seq_ = 0;
+  std::vector<std::uint8_t> encode_buffer_;
   volatile bool stop_requested_ = false;
 };
 

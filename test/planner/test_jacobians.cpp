@@ -81,6 +81,14 @@ JacCheck checkJacobian(const TrajectoryProblem& p, const std::vector<double>& x0
   return out;
 }
 
+// Every cost term switched on (some are off by default).
+PlannerParams allCosts() {
+  PlannerParams p;
+  p.w_base_height = 0.5;
+  p.w_base_attitude = 0.3;
+  return p;
+}
+
 }  // namespace
 
 TEST(PlannerJacobian, ConstraintsMatchFiniteDifferencesOnEveryCase) {
@@ -101,7 +109,7 @@ TEST(PlannerJacobian, CostGradientMatchesFiniteDifferences) {
   std::mt19937 rng(11);
   for (const auto& name : test::caseNames()) {
     const auto tf = test::loadCase(name);
-    TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+    TrajectoryProblem p(test::robotModel(), allCosts(), tf.task);
     const auto x0 = randomPoint(p, rng);
     std::vector<double> grad(x0.size()), x = x0;
     p.costGradient(x0.data(), grad.data());
@@ -181,7 +189,7 @@ TEST(PlannerHessian, MatchesFiniteDifferencesOfTheLagrangianGradient) {
   std::normal_distribution<double> n01(0.0, 1.0);
   for (const auto& name : test::caseNames()) {
     const auto tf = test::loadCase(name);
-    TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+    TrajectoryProblem p(test::robotModel(), allCosts(), tf.task);
     const auto x0 = randomPoint(p, rng);
     std::vector<double> lambda(p.numConstraints());
     for (auto& l : lambda) l = n01(rng);

@@ -297,6 +297,7 @@ struct TrajectoryProblem::Impl {
   std::array<Vec2, kNumFeet> foot_target;
   double goal_yaw = 0.0, task_goal_x = 0.0, task_goal_y = 0.0;
   Vec3 v_ref = Vec3::Zero();
+  std::vector<double> z_ref;  // per base node
   double force_scale = 0.0;  // m g
   double max_fn = 0.0;       // in units of m g
   double mu_pyr = 0.0;
@@ -419,6 +420,18 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
   I.task_goal_y = task.goal.y;
   I.v_ref = Vec3((task.goal.x - task.start.position.x()) / L->horizon,
                  (task.goal.y - task.start.position.y()) / L->horizon, 0.0);
+  // Reference base height: from the start height to the nominal height over the goal's footholds.
+  {
+    const double c = std::cos(task.goal.yaw), sn = std::sin(task.goal.yaw);
+    double ground = 0.0;
+    for (int i = 0; i < kNumFeet; ++i) {
+      const Vec3& nf = model.nominal_foot[i];
+      ground += task.terrain->height(task.goal.x + c * nf.x() - sn * nf.y(), task.goal.y + sn * nf.x() + c * nf.y()) / kNumFeet;
+    }
+    const double z0 = task.start.position.z(), z1 = ground + model.nominal_height;
+    for (int k = 0; k < L->num_base_nodes; ++k)
+      I.z_ref.push_back(z0 + (z1 - z0) * static_cast<double>(k) / (L->num_base_nodes - 1));
+  }
   target_ = initialStateTargetFromTask(task);
   I.setTarget(target_);
 
@@ -705,6 +718,9 @@ double TrajectoryProblem::cost(const double* x) const {
   for (int k = 0; k < L.num_base_nodes; ++k) {
     const Eigen::Map<const Vec3> v(x + L.baseVar(k, base_var::kVel)), w(x + L.baseVar(k, base_var::kEulerRate));
     c += p.w_base_linear_rate * (v - impl_->v_ref).squaredNorm() + p.w_base_angular_rate * w.squaredNorm();
+    const double dz = x[L.baseVar(k, base_var::kPos + 2)] - impl_->z_ref[k];
+    const double roll = x[L.baseVar(k, base_var::kEuler)], pitch = x[L.baseVar(k, base_var::kEuler + 1)];
+    c += p.w_base_height * dz * dz + p.w_base_attitude * (roll * roll + pitch * pitch);
   }
   for (int i = 0; i < kNumFeet; ++i) {
     const FootLayout& f = L.feet[i];
@@ -731,6 +747,12 @@ void TrajectoryProblem::costGradient(const double* x, double* grad) const {
       grad[iv] = 2.0 * p.w_base_linear_rate * (x[iv] - impl_->v_ref[d]);
       grad[iw] = 2.0 * p.w_base_angular_rate * x[iw];
     }
+  for (int k = 0; k < L.num_base_nodes; ++k) {
+    const int iz = L.baseVar(k, base_var::kPos + 2), ir = L.baseVar(k, base_var::kEuler);
+    grad[iz] = 2.0 * p.w_base_height * (x[iz] - impl_->z_ref[k]);
+    grad[ir] = 2.0 * p.w_base_attitude * x[ir];
+    grad[ir + 1] = 2.0 * p.w_base_attitude * x[ir + 1];
+  }
   for (int i = 0; i < kNumFeet; ++i) {
     const FootLayout& f = L.feet[i];
     const int nf = f.stance1_force_nodes + f.stance2_force_nodes;
@@ -1090,6 +1112,12 @@ void TrajectoryProblem::Impl::hessAll(const double* x, double sigma, const doubl
       Hbb(iv, iv) += 2.0 * sigma * params.w_base_linear_rate;
       Hbb(iw, iw) += 2.0 * sigma * params.w_base_angular_rate;
     }
+  for (int k = 0; k < Ly.num_base_nodes; ++k) {
+    const int iz = Ly.baseVar(k, base_var::kPos + 2), ir = Ly.baseVar(k, base_var::kEuler);
+    Hbb(iz, iz) += 2.0 * sigma * params.w_base_height;
+    Hbb(ir, ir) += 2.0 * sigma * params.w_base_attitude;
+    Hbb(ir + 1, ir + 1) += 2.0 * sigma * params.w_base_attitude;
+  }
   for (int i = 0; i < kNumFeet; ++i) {
     const FootLayout& f = Ly.feet[i];
     const int nf = f.stance1_force_nodes + f.stance2_force_nodes;

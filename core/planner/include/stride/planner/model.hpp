@@ -61,6 +61,10 @@ struct PlannerParams {
   double w_base_angular_rate = 0.01;  // |d theta/dt|^2 per base node
   double w_base_linear_rate = 0.01;   // |dr/dt - v_ref|^2 per base node (v_ref: straight line to the goal)
   double w_foothold = 1.0;        // Terrain::footholdCost per stance foothold
+  // Off by default: measured to move the trot to a local optimum with twice the dynamics residual
+  // between samples and more iterations (stride_plan --param w_base_height=0.1 to try).
+  double w_base_height = 0.0;     // (z - z_ref)^2 per base node, z_ref: nominal height over the terrain, start to goal
+  double w_base_attitude = 0.0;   // roll^2 + pitch^2 per base node
   bool inner_friction_pyramid = true;  // pyramid mu/sqrt(2): inside the true cone
 
   void validate() const;

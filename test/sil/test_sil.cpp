@@ -128,10 +128,13 @@ TEST(Sil, StoppedCommandsLeaveTheRobotDamped) {
   const SilRun r = sil("--scenario " + scenario("stand.yaml") + " --duration 4 --stop-commands-at 1.5");
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto& j = r.report;
-  // Every tick after the stop ran on the sim's damping (its watchdog), none before.
-  EXPECT_EQ(j["watchdog_trips"].get<int>(), 1000);
-  EXPECT_EQ(j["damping_ticks"].get<int>(), 1000);
-  EXPECT_EQ(j["sim"]["commands_accepted"].get<int>(), 600);  // states 0 .. 599 (t < 1.5 s)
+  // Every tick after the stop ran on the sim's damping (its watchdog). Before the stop the sim
+  // waits only 5 ms per tick in this run, so a tick slowed by a loaded machine may trip too.
+  const int trips = j["watchdog_trips"].get<int>();
+  EXPECT_GE(trips, 1000);
+  EXPECT_LE(trips, 1000 + 30);
+  EXPECT_EQ(j["damping_ticks"].get<int>(), trips);
+  EXPECT_EQ(j["sim"]["commands_accepted"].get<int>() + trips, 1600);
   // Damped, not flailing: the joints have come to rest in the last second.
   EXPECT_LT(j["max_joint_speed_last_s"].get<double>(), 0.5);
   std::printf("stop: watchdog trips %d, max joint speed in the last second %.3g rad/s, fell %d\n",

@@ -296,8 +296,25 @@ int main(int argc, char** argv) {
       std::cerr << "stride_sil: --log needs lcm-logger (Debian package liblcm-bin)\n";
       return 6;
     }
-    logger = spawn({"/usr/bin/lcm-logger", "--lcm-url=" + url, "--force", args.log}, false);
+    logger = spawn({"/usr/bin/lcm-logger", "--lcm-url=" + url, "--force", "--flush-interval=10", args.log}, false);
     have_logger = true;
+    // Wait until the logger records (a probe message shows up in its file), so the run's first
+    // state is in the log.
+    lcm::LCM probe(url);
+    bool ready = false;
+    for (int i = 0; i < 300 && probe.good() && !ready; ++i) {
+      const char ping[] = "probe";
+      probe.publish("STRIDE_SIL_LOGGER_PROBE", ping, sizeof ping);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      std::ifstream f(args.log, std::ios::binary | std::ios::ate);
+      ready = f && f.tellg() > 0;
+    }
+    if (!ready) {
+      std::cerr << "stride_sil: lcm-logger did not start recording to " << args.log << "\n";
+      kill(logger.pid, SIGINT);
+      waitpid(logger.pid, &logger.status, 0);
+      return 6;
+    }
   }
 
   std::unique_ptr<lcm::LCM> inject_lcm;

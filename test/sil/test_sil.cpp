@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -166,7 +167,7 @@ TEST(Sil, MalformedAndOutOfOrderMessagesAreRejectedAndCounted) {
 }
 
 TEST(Sil, RecordsTheRunWithTimingTelemetry) {
-  const std::string log = std::string(STRIDE_BINARY_DIR) + "/sil_test_log.lcm";
+  const std::string log = std::string(STRIDE_BINARY_DIR) + "/sil_test_log_" + std::to_string(getpid()) + ".lcm";
   std::remove(log.c_str());
   const SilRun r = sil("--scenario " + scenario("stand.yaml") + " --duration 2.5 --no-depth --log " + log);
   ASSERT_EQ(r.rc, 0) << r.out;
@@ -191,6 +192,7 @@ TEST(Sil, RecordsTheRunWithTimingTelemetry) {
   EXPECT_GE(count["STRIDE_COMMAND"], 1000);
   EXPECT_GE(wbc_windows, 2);  // one per second of sim time, and the final one
   EXPECT_GE(count["STRIDE_TIMING_SAMPLES"], 2);
+  std::remove(log.c_str());
 }
 
 TEST(Sil, RealTimeModeStands) {

@@ -124,6 +124,21 @@ TEST(SolveApi, WarmStartFromASolutionConvergesInFewIterations) {
   EXPECT_LE(warm.stats.iterations, 10);
 }
 
+TEST(SolveApi, WarmStartFromAPrimalGuessAloneWorks) {
+  const auto tf = test::loadCase("trot_midswing_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  const SolveResult cold = solve(p, init::naiveGuess(p), SolverOptions{});
+  ASSERT_TRUE(cold.stats.converged);
+  InitialStateTarget t = p.initialStateTarget();
+  t.base.position.x() += 0.02;  // the next cycle's state differs a little
+  p.setInitialStateTarget(t);
+  SolverOptions o;
+  o.warm_start = true;
+  const SolveResult warm = solve(p, cold.point.x, o);  // no duals
+  EXPECT_TRUE(warm.stats.converged) << warm.stats.status;
+  EXPECT_NEAR(warm.solution.sample(0.0).base_position.x(), t.base.position.x(), 1e-4);
+}
+
 TEST(SolveApi, WallTimeLimitStopsWithAFailureStatus) {
   SolverOptions o;
   o.max_wall_time_s = 1e-4;

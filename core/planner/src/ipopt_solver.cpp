@@ -213,8 +213,14 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
   opt.SetNumericValue("dual_inf_tol", options.dual_tolerance);
   opt.SetNumericValue("acceptable_constr_viol_tol", options.constraint_tolerance);
   opt.SetStringValue("jacobian_approximation", "exact");
+  const bool have_duals = duals && duals->z_lower.size() == x0.size() && duals->z_upper.size() == x0.size() &&
+                          static_cast<int>(duals->lambda.size()) == problem.numConstraints();
   if (options.warm_start) {
-    opt.SetStringValue("warm_start_init_point", "yes");
+    // Ipopt's warm_start_init_point asks for duals too; with a primal guess alone, start from it
+    // with small bound pushes and a small barrier parameter instead.
+    opt.SetStringValue("warm_start_init_point", have_duals ? "yes" : "no");
+    opt.SetNumericValue("bound_push", 1e-6);
+    opt.SetNumericValue("bound_frac", 1e-6);
     opt.SetNumericValue("warm_start_bound_push", 1e-6);
     opt.SetNumericValue("warm_start_mult_bound_push", 1e-6);
     opt.SetNumericValue("warm_start_bound_frac", 1e-6);

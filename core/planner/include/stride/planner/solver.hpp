@@ -1,6 +1,21 @@
 #pragma once
 // Solving a TrajectoryProblem with Ipopt (3.11, MUMPS). A fresh IpoptApplication is made for
 // every solve, so no state (CPU-time counters, options, scaling) leaks from one solve to the next.
+//
+// Speed levers measured on trot_1.2s_flat (356 variables, 417 constraints, 29 iterations from the
+// naive guess; callgrind instruction counts, so independent of the machine's load):
+//  - The time is in MUMPS: one factorization (~50 M instructions with reference BLAS, ~29 M with
+//    OpenBLAS) and ~13 back-solves (L-BFGS low-rank correction, 2 * history + 1) per iteration;
+//    our evaluation is ~2 %. OpenBLAS (LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-pthread,
+//    OPENBLAS_NUM_THREADS=1) cuts the instructions by 37 % and the CPU time by ~20 %.
+//  - Exact Hessian (exact_hessian, tested against finite differences): the Lagrangian is strongly
+//    indefinite (bilinear p x f, durations); Ipopt needs delta_w ~ 1e2..1e4 and more iterations
+//    (63 vs 29) at twice the cost each. Cost-only Hessian: no convergence in 100 iterations.
+//  - limited_memory_max_history 3: no convergence; 12/20: more iterations and dearer ones.
+//  - MUMPS options (pivot order, scaling, pivtol, perturb_always_cd): within +-20 %, case-dependent.
+//  - Restricting each time-sampled row to the polynomials it can reach within the duration bounds
+//    halved the Jacobian (20.6 k -> 10.2 k non-zeros) and the iterations (57 -> 47 at the time).
+// Pass other Ipopt options through SolverOptions::ipopt_options to try more.
 
 #include <stride/planner/problem.hpp>
 #include <stride/planner/solution.hpp>
@@ -24,7 +39,8 @@ struct SolverOptions {
   bool objective_only_hessian = false;
   int limited_memory_max_history = 6; // used when exact_hessian is false
   int print_level = 0;
-  // Warm start: warm_start_init_point with small bound pushes; duals are used when given.
+  // Warm start: small bound pushes and mu_init = warm_start_mu; with duals of matching sizes also
+  // Ipopt's warm_start_init_point (primal and dual start).
   bool warm_start = false;
   double warm_start_mu = 1e-4;
   // Any further Ipopt options, applied last: ("name", "value"); numeric and integer values are

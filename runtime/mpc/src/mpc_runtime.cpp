@@ -1,5 +1,7 @@
 #include "stride/runtime/mpc_runtime.hpp"
 
+#include "stride/runtime/mpc_telemetry.hpp"
+
 #include <cmath>
 
 namespace stride::runtime {
@@ -172,6 +174,18 @@ PlanReferenceSource::PlanReferenceSource(const robot::RobotDescription& robot, c
       }()) {}
 
 void PlanReferenceSource::sample(double t, const wbc::WbcState& state, const wbc::FootArray& feet, wbc::WbcReference* ref) {
+  sampleReference(t, state, feet, ref);
+  if (tracking_) {
+    std::array<Eigen::Vector3d, 4> now;
+    const Eigen::Matrix3d R = state.base_quat.toRotationMatrix();
+    for (int i = 0; i < 4; ++i)
+      now[static_cast<size_t>(i)] = state.base_pos + R * robot_.footPositionBase(i, state.q.segment<3>(3 * i));
+    tracking_->record(t, state, *ref, now, plan_in_force_);
+  }
+}
+
+void PlanReferenceSource::sampleReference(double t, const wbc::WbcState& state, const wbc::FootArray& feet,
+                                          wbc::WbcReference* ref) {
   history_->push(state);
   if (barrier_) barrier_->waitForPlansUpTo(t);
   const mpc::MpcPlan* p = plans_->active(t);

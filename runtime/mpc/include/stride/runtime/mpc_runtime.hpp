@@ -109,9 +109,12 @@ class PlanReferenceSource final : public ReferenceSource {
                       MpcRuntime* lockstep_barrier);
   void sample(double t, const wbc::WbcState& state, const wbc::FootArray& feet, wbc::WbcReference* ref) override;
   int64_t holdEvents() const { return hold_events_; }
+  // Planned vs executed, recorded every few ticks (preallocated; no allocation per tick).
+  void setTrackingLog(class TrackingLog* log) { tracking_ = log; }
   bool planInForce() const { return plan_in_force_; }
 
  private:
+  void sampleReference(double t, const wbc::WbcState& state, const wbc::FootArray& feet, wbc::WbcReference* ref);
   const robot::RobotDescription& robot_;
   const planner::PlannerModel& model_;
   PlanBuffer<mpc::MpcPlan>* plans_;
@@ -121,6 +124,7 @@ class PlanReferenceSource final : public ReferenceSource {
   wbc::StandReference hold_;
   bool holding_ = false, plan_in_force_ = false, had_plan_ = false;
   int64_t hold_events_ = 0;
+  class TrackingLog* tracking_ = nullptr;
 };
 
 }  // namespace stride::runtime

@@ -1,0 +1,91 @@
+#pragma once
+// Everything the onboard runtime adds for locomotion (walk, trot): the MPC controller and its
+// thread, the plan hand-over, the WBC's plan reference, goal input (scenario goals, overridden by
+// goal_t on STRIDE_GOAL), terrain for the planner, and telemetry (plan_t, solver_stats_t).
+// The onboard assembles a WalkingStack when the gait is not `stand`.
+
+#include <stride/runtime/mpc_runtime.hpp>
+#include <stride/runtime/mpc_telemetry.hpp>
+#include <stride/runtime/periodic_task.hpp>
+#include <stride/runtime/telemetry.hpp>
+#include <stride/scenario/scenario.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+namespace lcm {
+class LCM;
+}
+
+namespace stride::runtime {
+
+struct GaitPreset {
+  double rate_hz = 10.0;
+  mpc::GaitConfig gait;
+  double max_speed_mps = 0.5;  // segment goals: max_distance = speed * horizon
+  int max_iterations = 10;
+};
+// "walk": the paper's 1 Hz, 3 s horizon; "trot": 1.2 s horizon (paper: 2 Hz over 1 s; the
+// target here 10 Hz). The rate passed overrides the preset's (<= 0 keeps it).
+GaitPreset gaitPreset(scenario::Gait gait, double rate_hz);
+
+struct WalkingOptions {
+  scenario::Scenario scenario;
+  bool lockstep = true;
+  std::string lcm_url;
+  double start_s = 1.5;          // first MPC release (after the stand-up)
+  double rate_hz = 0.0;          // <= 0: the gait preset's
+  int max_iterations = 0;        // <= 0: the preset's
+  std::string tracking_csv;      // planned vs executed log, written at stop() when set
+  std::string solver_csv;        // cost and inf_pr per iteration per cycle, written at stop() when set
+  int mpc_rt_priority = 60;
+  int mpc_cpu = -1;
+};
+
+class WalkingStack {
+ public:
+  WalkingStack(const WalkingOptions& options, const robot::RobotDescription& robot, RuntimeClock* clock);
+  ~WalkingStack();
+  ReferenceSource* reference() { return reference_.get(); }
+  void addTiming(TimingPublisher* publisher);
+  void start();
+  void stop();  // stops the tasks and joins; idempotent
+  nlohmann::json summary() const;
+
+ private:
+  void onCycle(const mpc::CycleReport& report, const mpc::MpcPlan* plan);
+  mpc::UserGoal goalAt(double t);
+  void lcmLoop();
+
+  WalkingOptions options_;
+  const robot::RobotDescription& robot_;
+  RuntimeClock* clock_;
+  GaitPreset preset_;
+  planner::PlannerModel model_;
+  planner::PlannerParams params_;
+  terrain::TerrainPtr terrain_;
+  std::unique_ptr<mpc::MpcController> controller_;
+  StateHistory history_;
+  PlanBuffer<mpc::MpcPlan> plans_;
+  std::unique_ptr<MpcRuntime> runtime_;
+  std::unique_ptr<PlanReferenceSource> reference_;
+  std::unique_ptr<PeriodicTask> task_;
+  std::unique_ptr<lcm::LCM> lcm_;
+  std::thread lcm_thread_;
+  std::atomic<bool> lcm_stop_{false};
+  std::mutex goal_mutex_;
+  bool have_lcm_goal_ = false;
+  mpc::UserGoal lcm_goal_;
+  int64_t goals_received_ = 0, goals_rejected_ = 0;
+  int64_t telemetry_seq_ = 0;
+  std::vector<std::array<double, 4>> solver_rows_;  // cycle, iteration, cost, inf_pr
+  std::unique_ptr<TrackingLog> tracking_;
+  bool stopped_ = false;
+};
+
+}  // namespace stride::runtime

@@ -1,0 +1,211 @@
+#include "stride/runtime/walking.hpp"
+
+#include <stride/planner/robot_model.hpp>
+#include <stride_lcm/channels.hpp>
+#include <stride_lcm/goal_t.hpp>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+namespace stride::runtime {
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+template <typename T>
+nlohmann::json percentiles(std::vector<T> v) {
+  nlohmann::json j{{"p50", 0}, {"p99", 0}, {"max", 0}};
+  if (v.empty()) return j;
+  std::sort(v.begin(), v.end());
+  auto rank = [&](double q) {
+    const size_t k = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())));
+    return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
+  };
+  j["p50"] = rank(0.5);
+  j["p99"] = rank(0.99);
+  j["max"] = v.back();
+  return j;
+}
+
+terrain::TerrainPtr terrainOf(const scenario::Scenario& s) {
+  if (s.boxes.empty()) return std::make_shared<terrain::FlatTerrain>(0.0);
+  std::vector<terrain::Box> boxes;
+  for (const auto& b : s.boxes) {
+    terrain::Box t;
+    t.center = Eigen::Vector3d(b.center[0], b.center[1], b.center[2]);
+    t.size = Eigen::Vector3d(b.size[0], b.size[1], b.size[2]);
+    t.yaw = b.yaw_deg * kDeg;
+    boxes.push_back(t);
+  }
+  return std::make_shared<terrain::BoxTerrain>(0.0, std::move(boxes));
+}
+}  // namespace
+
+GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
+  GaitPreset p;
+  if (gait == scenario::Gait::Walk) {
+    // One foot at a time: duty 0.75 over a cycle that fits a stance-swing-stance in 3 s.
+    p.rate_hz = 1.0;
+    p.gait.horizon = 3.0;
+    p.gait.timing.duty_factor = 0.75;
+    p.gait.timing.cycle_factor = 0.6;  // cycle = 1.2 s, swing 0.3 s
+    p.gait.timing.offsets = {0.05, 0.25, 0.15, 0.35};  // LF, RF, LH, RH lift-offs spread over a cycle
+    p.max_speed_mps = 0.25;
+    p.max_iterations = 30;
+  } else {
+    // Trot: diagonal pairs (LF+RH, RF+LH) half a cycle apart, 0.3 s swings.
+    p.rate_hz = 10.0;
+    p.gait.horizon = 1.2;
+    p.gait.timing.duty_factor = 0.5;
+    p.gait.timing.cycle_factor = 0.5;  // cycle 0.6 s
+    p.gait.timing.offsets = {0.02, 0.27, 0.27, 0.02};
+    p.max_speed_mps = 0.5;
+    p.max_iterations = 10;
+  }
+  if (rate_hz > 0.0) p.rate_hz = rate_hz;
+  return p;
+}
+
+WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDescription& robot, RuntimeClock* clock)
+    : options_(options),
+      robot_(robot),
+      clock_(clock),
+      preset_(gaitPreset(options.scenario.gait, options.rate_hz > 0 ? options.rate_hz : options.scenario.mpc_hz.value_or(0.0))),
+      model_(planner::makePlannerModel(robot)),
+      terrain_(terrainOf(options.scenario)) {
+  if (options_.scenario.gait == scenario::Gait::Stand) throw std::invalid_argument("WalkingStack: gait 'stand' plans nothing");
+  if (options_.scenario.gait == scenario::Gait::Lmtr)
+    throw std::invalid_argument("gait 'lmtr': the LMTR initializer is not wired into the runtime yet");
+  mpc::MpcConfig cfg;
+  cfg.gait = preset_.gait;
+  cfg.limits.max_distance = preset_.max_speed_mps * preset_.gait.horizon;
+  cfg.solver.max_iterations = options_.max_iterations > 0 ? options_.max_iterations : preset_.max_iterations;
+  cfg.solver.max_wall_time_s = 0.0;  // lockstep: iteration caps only (determinism)
+  controller_ = std::make_unique<mpc::MpcController>(robot_, model_, params_, cfg, std::make_unique<mpc::RecedingHeuristic>());
+  MpcRuntimeConfig rc;
+  rc.rate_hz = preset_.rate_hz;
+  rc.start_s = options_.start_s;
+  rc.lockstep = options_.lockstep;
+  rc.mpc = cfg;
+  runtime_ = std::make_unique<MpcRuntime>(
+      rc, robot_, controller_.get(), clock_, &history_, &plans_, [this](double t) { return goalAt(t); },
+      [this](double) { return terrain_; }, [this](const mpc::CycleReport& r, const mpc::MpcPlan* p) { onCycle(r, p); });
+  wbc::StandMotion stand_up;
+  stand_up.stand_up_duration_s = std::min(1.0, 0.7 * options_.start_s);
+  reference_ = std::make_unique<PlanReferenceSource>(robot_, model_, stand_up, &plans_, &history_,
+                                                     options_.lockstep ? runtime_.get() : nullptr);
+  tracking_ = std::make_unique<TrackingLog>(options_.scenario.duration_s + 5.0);
+  reference_->setTrackingLog(tracking_.get());
+  solver_rows_.reserve(200000);
+  TaskOptions t;
+  t.name = "mpc";
+  t.period = fromSeconds(1.0 / preset_.rate_hz);
+  t.first_release = fromSeconds(options_.start_s);
+  t.rt_priority = options_.mpc_rt_priority;
+  t.cpu = options_.mpc_cpu;
+  task_ = std::make_unique<PeriodicTask>(t, clock_, [this](Nanos release) { runtime_->release(release); });
+  lcm_ = std::make_unique<lcm::LCM>(options_.lcm_url);
+  if (!lcm_->good()) throw std::runtime_error("WalkingStack: LCM init failed for " + options_.lcm_url);
+}
+
+WalkingStack::~WalkingStack() { stop(); }
+
+mpc::UserGoal WalkingStack::goalAt(double t) {
+  {
+    std::lock_guard<std::mutex> lock(goal_mutex_);
+    if (have_lcm_goal_) return lcm_goal_;
+  }
+  const auto g = scenario::goalAt(options_.scenario, t);
+  if (g) return mpc::UserGoal{g->x, g->y, g->yaw_deg * kDeg};
+  // No goal: stay where the scenario starts.
+  return mpc::UserGoal{options_.scenario.start.x, options_.scenario.start.y, options_.scenario.start.yaw_deg * kDeg};
+}
+
+void WalkingStack::addTiming(TimingPublisher* publisher) {
+  ThreadTimingInfo info;
+  info.recorder = &task_->timing();
+  info.rt_priority = task_->rtPriorityApplied();
+  info.cpu = options_.mpc_cpu;
+  publisher->add(info);
+}
+
+void WalkingStack::start() {
+  task_->start();
+  lcm_thread_ = std::thread([this] { lcmLoop(); });
+}
+
+void WalkingStack::lcmLoop() {
+  struct Handler {
+    WalkingStack* w;
+    void onGoal(const lcm::ReceiveBuffer*, const std::string&, const stride_lcm::goal_t* g) {
+      if (!std::isfinite(g->x) || !std::isfinite(g->y) || !std::isfinite(g->yaw)) {
+        ++w->goals_rejected_;
+        return;
+      }
+      std::lock_guard<std::mutex> lock(w->goal_mutex_);
+      w->lcm_goal_ = mpc::UserGoal{g->x, g->y, g->yaw};
+      w->have_lcm_goal_ = true;
+      ++w->goals_received_;
+    }
+  } h{this};
+  lcm::Subscription* sub = lcm_->subscribe(stride_lcm::channels::kGoal, &Handler::onGoal, &h);
+  while (!lcm_stop_.load()) lcm_->handleTimeout(50);
+  lcm_->unsubscribe(sub);
+}
+
+void WalkingStack::onCycle(const mpc::CycleReport& r, const mpc::MpcPlan* plan) {
+  const int64_t utime = static_cast<int64_t>(std::llround(r.t_next * 1e6));
+  const auto stats = toSolverStatsMessage(r, controller_->initializer().name(), utime, telemetry_seq_);
+  lcm_->publish(stride_lcm::channels::kSolverStats, &stats);
+  if (plan) {
+    const auto pm = toPlanMessage(*plan, 0.05, utime, telemetry_seq_);
+    lcm_->publish(stride_lcm::channels::kPlan, &pm);
+  }
+  ++telemetry_seq_;
+  for (size_t i = 0; i < r.stats.per_iteration.size(); ++i)
+    solver_rows_.push_back({static_cast<double>(r.cycle), static_cast<double>(i), r.stats.per_iteration[i].cost,
+                            r.stats.per_iteration[i].inf_pr});
+}
+
+void WalkingStack::stop() {
+  if (stopped_) return;
+  stopped_ = true;
+  runtime_->stop();
+  if (task_) task_->stopAndJoin();
+  lcm_stop_ = true;
+  if (lcm_thread_.joinable()) lcm_thread_.join();
+  plans_.collectGarbage();
+  if (!options_.tracking_csv.empty()) tracking_->writeCsv(options_.tracking_csv);
+  if (!options_.solver_csv.empty()) {
+    std::ofstream out(options_.solver_csv);
+    out << "cycle,iteration,cost,inf_pr\n";
+    for (const auto& row : solver_rows_) out << row[0] << "," << row[1] << "," << row[2] << "," << row[3] << "\n";
+  }
+}
+
+nlohmann::json WalkingStack::summary() const {
+  const MpcCounters& c = runtime_->counters();
+  nlohmann::json j;
+  j["mpc_hz"] = preset_.rate_hz;
+  j["horizon_s"] = preset_.gait.horizon;
+  j["max_iterations"] = controller_->config().solver.max_iterations;
+  j["initializer"] = controller_->initializer().name();
+  j["replans"] = c.accepted;
+  j["mpc_cycles"] = c.cycles;
+  j["failed_solves"] = c.failed;
+  j["late_solves"] = c.late;
+  j["fallbacks"] = c.fallbacks;
+  j["goal_clamped_cycles"] = c.goal_clamped;
+  j["solve_ms"] = percentiles(c.solve_ms);
+  j["iterations"] = percentiles(c.iterations);
+  j["hold_events"] = reference_->holdEvents();
+  j["goals_received"] = goals_received_;
+  j["goals_rejected"] = goals_rejected_;
+  j["terrain"] = terrain_->describe();
+  return j;
+}
+
+}  // namespace stride::runtime

@@ -34,7 +34,7 @@ void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 using namespace stride::runtime;
 
 TEST(LcmHalNoAllocation, ReadAndWriteAllocateNothing) {
-  const std::string url = "udpm://239.255.76.67:" + std::to_string(31000 + getpid() % 20000) + "?ttl=0";
+  const std::string url = "udpm://239.255.76.67:" + std::to_string(40000 + getpid() % 10000) + "?ttl=0";
   LockstepClock clock;
   LcmHal hal(url, FrameCheckOptions{}, &clock);
   lcm::LCM peer(url);

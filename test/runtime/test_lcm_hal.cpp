@@ -18,7 +18,7 @@ using namespace stride::runtime;
 
 namespace {
 
-std::string url() { return "udpm://239.255.76.67:" + std::to_string(30000 + getpid() % 20000) + "?ttl=0"; }
+std::string url() { return "udpm://239.255.76.67:" + std::to_string(20000 + getpid() % 10000) + "?ttl=0"; }
 
 stride_lcm::robot_state_t state(std::int64_t seq) {
   stride_lcm::robot_state_t s{};

@@ -86,6 +86,7 @@ PlannerParams allCosts() {
   PlannerParams p;
   p.w_base_height = 0.5;
   p.w_base_attitude = 0.3;
+  p.w_foothold_nominal = 0.7;
   return p;
 }
 

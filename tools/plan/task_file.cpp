@@ -184,7 +184,8 @@ void setPlannerParam(planner::PlannerParams& p, const std::string& name, double 
                           {"w_force", &p.w_force}, {"w_force_rate", &p.w_force_rate},
                           {"w_base_angular_rate", &p.w_base_angular_rate},
                           {"w_base_linear_rate", &p.w_base_linear_rate}, {"w_foothold", &p.w_foothold},
-                          {"w_base_height", &p.w_base_height}, {"w_base_attitude", &p.w_base_attitude}};
+                          {"w_base_height", &p.w_base_height}, {"w_base_attitude", &p.w_base_attitude},
+                          {"w_foothold_nominal", &p.w_foothold_nominal}};
   for (const auto& f : fields)
     if (name == f.name) {
       *f.ptr = v;

@@ -298,6 +298,7 @@ struct TrajectoryProblem::Impl {
   double goal_yaw = 0.0, task_goal_x = 0.0, task_goal_y = 0.0;
   Vec3 v_ref = Vec3::Zero();
   std::vector<double> z_ref;  // per base node
+  std::array<Vec2, kNumFeet> p2_ref;  // nominal last footholds under the goal pose
   double force_scale = 0.0;  // m g
   double max_fn = 0.0;       // in units of m g
   double mu_pyr = 0.0;
@@ -427,6 +428,10 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
     for (int i = 0; i < kNumFeet; ++i) {
       const Vec3& nf = model.nominal_foot[i];
       ground += task.terrain->height(task.goal.x + c * nf.x() - sn * nf.y(), task.goal.y + sn * nf.x() + c * nf.y()) / kNumFeet;
+    }
+    for (int i = 0; i < kNumFeet; ++i) {
+      const Vec3& nf = model.nominal_foot[i];
+      I.p2_ref[i] = Vec2(task.goal.x + c * nf.x() - sn * nf.y(), task.goal.y + sn * nf.x() + c * nf.y());
     }
     const double z0 = task.start.position.z(), z1 = ground + model.nominal_height;
     for (int k = 0; k < L->num_base_nodes; ++k)
@@ -733,6 +738,7 @@ double TrajectoryProblem::cost(const double* x) const {
     if (p.w_foothold != 0.0)
       for (int off : {foot_var::kStance1Pos, foot_var::kStance2Pos})
         c += p.w_foothold * L.terrain->footholdCost(b[off], b[off + 1]);
+    c += p.w_foothold_nominal * (Vec2(b[foot_var::kStance2Pos], b[foot_var::kStance2Pos + 1]) - impl_->p2_ref[i]).squaredNorm();
   }
   return c;
 }
@@ -762,6 +768,10 @@ void TrajectoryProblem::costGradient(const double* x, double* grad) const {
         grad[iv] = 2.0 * p.w_force * x[iv];
         grad[iv + 3] = 2.0 * p.w_force_rate * x[iv + 3];
       }
+    for (int d = 0; d < 2; ++d) {
+      const int ip = f.offset + foot_var::kStance2Pos + d;
+      grad[ip] += 2.0 * p.w_foothold_nominal * (x[ip] - impl_->p2_ref[i][d]);
+    }
     if (p.w_foothold != 0.0)
       for (int off : {foot_var::kStance1Pos, foot_var::kStance2Pos}) {
         const Vec2 gc = L.terrain->footholdCostGradient(x[f.offset + off], x[f.offset + off + 1]);
@@ -1127,6 +1137,8 @@ void TrajectoryProblem::Impl::hessAll(const double* x, double sigma, const doubl
         Hff[i](l, l) += 2.0 * sigma * params.w_force;
         Hff[i](l + 3, l + 3) += 2.0 * sigma * params.w_force_rate;
       }
+    for (int d = 0; d < 2; ++d)
+      Hff[i](foot_var::kStance2Pos + d, foot_var::kStance2Pos + d) += 2.0 * sigma * params.w_foothold_nominal;
     if (params.w_foothold != 0.0)
       for (int off : {foot_var::kStance1Pos, foot_var::kStance2Pos}) {
         // Curvature of the foothold cost: central differences of its analytic gradient.

@@ -65,6 +65,10 @@ struct PlannerParams {
   // between samples and more iterations (stride_plan --param w_base_height=0.1 to try).
   double w_base_height = 0.0;     // (z - z_ref)^2 per base node, z_ref: nominal height over the terrain, start to goal
   double w_base_attitude = 0.0;   // roll^2 + pitch^2 per base node
+  // |P2_xy - nominal_xy(goal pose)|^2 per foot: keeps the last footholds under the hips instead
+  // of at the edge of the range of motion. Off by default: at 1.0 the trot needs > 100 iterations
+  // (29 without), at 10 no case converges within its cap (measured with stride_plan --param).
+  double w_foothold_nominal = 0.0;
   bool inner_friction_pyramid = true;  // pyramid mu/sqrt(2): inside the true cone
 
   void validate() const;

@@ -13,3 +13,9 @@ if(TARGET stride_lmtr_expert)
     SOURCES test_lmtr_segment.cpp
     LIBS stride_lmtr stride_lmtr_expert stride_planner_robot stride_init)
 endif()
+if(TARGET stride_lmtr_gen)
+  stride_add_gtest(test_lmtr_pipeline LABEL unit TIMEOUT 600
+    SOURCES test_lmtr_pipeline.cpp
+    LIBS stride_lmtr stride_lmtr_expert stride_planner_robot stride_init nlohmann_json::nlohmann_json)
+  add_dependencies(test_lmtr_pipeline stride_lmtr_gen)
+endif()

@@ -3,6 +3,7 @@
 #include <stride/init/naive_guess.hpp>
 #include <stride/planner/euler.hpp>
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 
 #include <algorithm>
@@ -13,6 +14,8 @@ namespace stride::lmtr {
 
 namespace fv = planner::foot_var;
 namespace bv = planner::base_var;
+constexpr double kRidge = 1e-1;
+
 using Vec3 = Eigen::Vector3d;
 
 std::vector<double> HeuristicInitializer::guess(const planner::TrajectoryProblem& problem) {
@@ -76,9 +79,77 @@ void projectOntoInitialState(const planner::TrajectoryProblem& problem, std::vec
   for (std::size_t j = 0; j < v.size(); ++j) v[j] = std::clamp(v[j], lo[j], std::max(lo[j], hi[j]));
 }
 
+void makeBaseC2(const planner::ProblemLayout& L, std::vector<double>* guess) {
+  const int n = L.num_base_nodes;
+  if (n < 3) return;
+  std::vector<double>& v = *guess;
+  const double h = L.params.dt_base_poly;
+  const int m = n - 2;  // interior nodes
+  std::vector<double> c(static_cast<std::size_t>(m)), d(static_cast<std::size_t>(m));
+  for (int group : {bv::kPos, bv::kEuler}) {
+    for (int dim = 0; dim < 3; ++dim) {
+      const auto p = [&](int k) { return v[static_cast<std::size_t>(L.baseVar(k, group + dim))]; };
+      const auto rate = [&](int k) -> double& { return v[static_cast<std::size_t>(L.baseVar(k, group + 3 + dim))]; };
+      // Thomas algorithm on the diagonally dominant (1, 4, 1) system.
+      for (int i = 0; i < m; ++i) {
+        const int k = i + 1;
+        double rhs = 3.0 * (p(k + 1) - p(k - 1)) / h;
+        if (i == 0) rhs -= rate(0);
+        if (i == m - 1) rhs -= rate(n - 1);
+        const double diag = 4.0 - (i > 0 ? c[static_cast<std::size_t>(i - 1)] : 0.0);
+        c[static_cast<std::size_t>(i)] = 1.0 / diag;
+        d[static_cast<std::size_t>(i)] = (rhs - (i > 0 ? d[static_cast<std::size_t>(i - 1)] : 0.0)) / diag;
+      }
+      for (int i = m - 1; i >= 0; --i) {
+        const double next = i < m - 1 ? rate(i + 2) : 0.0;
+        rate(i + 1) = d[static_cast<std::size_t>(i)] - (i < m - 1 ? c[static_cast<std::size_t>(i)] * next : 0.0);
+      }
+    }
+  }
+}
+
+void fitForcesToDynamics(const planner::TrajectoryProblem& problem, std::vector<double>* guess) {
+  const planner::ProblemLayout& L = *problem.layout();
+  const auto group = std::find_if(problem.rowGroups().begin(), problem.rowGroups().end(),
+                                  [](const planner::RowGroup& g) { return g.name == "dynamics"; });
+  if (group == problem.rowGroups().end()) throw std::logic_error("fitForcesToDynamics: no 'dynamics' rows");
+  std::vector<int> local(static_cast<std::size_t>(L.num_variables), -1), force_vars;
+  for (const planner::FootLayout& f : L.feet)
+    for (int j = f.offset + fv::kForces; j < f.offset + f.size; ++j) {
+      local[static_cast<std::size_t>(j)] = static_cast<int>(force_vars.size());
+      force_vars.push_back(j);
+    }
+  std::vector<double>& x = *guess;
+  std::vector<double> g(static_cast<std::size_t>(problem.numConstraints())), lo(g.size()), hi(g.size());
+  problem.constraints(x.data(), g.data());
+  problem.constraintBounds(lo.data(), hi.data());
+  std::vector<double> values(static_cast<std::size_t>(problem.jacobianNonZeros()));
+  problem.jacobianValues(x.data(), values.data());
+  const int rows = group->count, cols = static_cast<int>(force_vars.size());
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, cols);
+  Eigen::VectorXd c(rows);
+  for (int r = 0; r < rows; ++r) {
+    const auto u = static_cast<std::size_t>(group->begin + r);
+    c[r] = g[u] < lo[u] ? g[u] - lo[u] : (g[u] > hi[u] ? g[u] - hi[u] : 0.0);
+  }
+  for (std::size_t e = 0; e < values.size(); ++e) {
+    const int r = problem.jacobianRows()[e] - group->begin;
+    const int j = local[static_cast<std::size_t>(problem.jacobianCols()[e])];
+    if (r >= 0 && r < rows && j >= 0) J(r, j) += values[e];
+  }
+  Eigen::MatrixXd JJt = J * J.transpose();
+  JJt.diagonal().array() += kRidge * std::max(1.0, JJt.diagonal().maxCoeff());
+  const Eigen::VectorXd step = -J.transpose() * JJt.ldlt().solve(c);
+  for (int j = 0; j < cols; ++j) x[static_cast<std::size_t>(force_vars[static_cast<std::size_t>(j)])] += step[j];
+}
+
 std::vector<double> LmtrInitializer::guess(const planner::TrajectoryProblem& problem) {
   if (!prepared_) throw std::logic_error("LmtrInitializer::guess before prepare");
   std::vector<double> v = decodeSegment(tau_, frame_, *problem.layout());
+  projectOntoInitialState(problem, &v);
+  makeBaseC2(*problem.layout(), &v);
+  projectOntoInitialState(problem, &v);
+  fitForcesToDynamics(problem, &v);
   projectOntoInitialState(problem, &v);
   return v;
 }

@@ -31,12 +31,15 @@ struct BenchOptions {
   double acceptable_inf_pr = 1e-3;
   int decoder_runs = 2000;
   bool json_only = false;
+  bool diagnose = false;  // per constraint group violation of each guess (stderr)
   std::string out_json, png;
+  std::vector<std::pair<std::string, std::string>> ipopt_options;  // applied to every solve
 };
 
 const char* kUsage =
     "usage: stride_bench lmtr --model FILE [--kind flat|terrain] [--tasks N] [--cycles N] [--max-iter N]\n"
-    "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]";
+    "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
+    "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)";
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
@@ -45,6 +48,25 @@ double percentile(std::vector<double> v, double p) {
   const auto lo = static_cast<std::size_t>(std::floor(pos));
   const auto hi = std::min(lo + 1, v.size() - 1);
   return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+// Largest bound violation of each constraint group at x.
+std::string groupViolations(const planner::TrajectoryProblem& p, const std::vector<double>& x) {
+  std::vector<double> g(static_cast<std::size_t>(p.numConstraints())), lo(g.size()), hi(g.size());
+  p.constraints(x.data(), g.data());
+  p.constraintBounds(lo.data(), hi.data());
+  std::string out;
+  for (const auto& grp : p.rowGroups()) {
+    double worst = 0.0;
+    for (int r = grp.begin; r < grp.begin + grp.count; ++r) {
+      const auto u = static_cast<std::size_t>(r);
+      worst = std::max({worst, lo[u] - g[u], g[u] - hi[u]});
+    }
+    char buf[96];
+    std::snprintf(buf, sizeof(buf), " %s=%.3g", grp.name.c_str(), worst);
+    out += buf;
+  }
+  return out;
 }
 
 // Iterations until Ipopt's inf_pr first falls to the threshold (-1: never).
@@ -113,6 +135,10 @@ BenchOptions parse(const std::vector<std::string>& args) {
       o.json_only = true;
       continue;
     }
+    if (a == "--diagnose") {
+      o.diagnose = true;
+      continue;
+    }
     if (i + 1 >= args.size()) throw std::invalid_argument("unknown option or missing value: '" + a + "'");
     const std::string v = args[++i];
     if (a == "--model") o.model = v;
@@ -125,6 +151,11 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else if (a == "--decoder-runs") o.decoder_runs = std::stoi(v);
     else if (a == "--out-json") o.out_json = v;
     else if (a == "--png") o.png = v;
+    else if (a == "--ipopt") {
+      const auto eq = v.find('=');
+      if (eq == std::string::npos) throw std::invalid_argument("--ipopt needs name=value");
+      o.ipopt_options.emplace_back(v.substr(0, eq), v.substr(eq + 1));
+    }
     else throw std::invalid_argument("unknown option '" + a + "'");
   }
   if (o.model.empty()) throw std::invalid_argument("--model FILE is required");
@@ -178,6 +209,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
     // Fig. 7.
     planner::SolverOptions so;
     so.max_iterations = o.max_iterations;
+    so.ipopt_options = o.ipopt_options;
     Curves lm, heur, naive;
     int cycles_run = 0, prepare_failures = 0;
     std::vector<double> init_ms;
@@ -201,6 +233,21 @@ int runLmtrBench(const std::vector<std::string>& args) {
         const auto x_lmtr = lmtr_init->guess(*problem);
         const auto x_heur = lmtr::heuristicGuessWithSegmentFootholds(*problem, lmtr_init->tau(), lmtr_init->frame());
         const auto x_naive = init::naiveGuess(*problem);
+        if (o.diagnose) {
+          // Upper bound: the expert's own converged solution as the guess of its own problem.
+          planner::TrajectoryProblem expert_problem(model, params, seg.task);
+          planner::SolverOptions long_so = so;
+          long_so.max_iterations = 300;
+          const auto expert = planner::solve(expert_problem, init::naiveGuess(expert_problem), long_so);
+          const auto again = planner::solve(expert_problem, expert.solution.variables(), so);
+          std::fprintf(stderr, "task %d cycle %d oracle: expert %d it (converged %d), restarted from its solution: %d it, "
+                       "acceptable at %d\n", t, k, expert.stats.iterations, expert.stats.converged ? 1 : 0,
+                       again.stats.iterations, iterationsTo(again.stats, o.acceptable_inf_pr));
+          std::fprintf(stderr, "task %d cycle %d nearest pair %d at %.3f\n  lmtr:%s\n  heuristic:%s\n  naive:%s\n", t, k,
+                       lmtr_init->lookupResult().nearest, lmtr_init->lookupResult().nearest_distance,
+                       groupViolations(*problem, x_lmtr).c_str(), groupViolations(*problem, x_heur).c_str(),
+                       groupViolations(*problem, x_naive).c_str());
+        }
         const planner::SolveResult r_lmtr = planner::solve(*problem, x_lmtr, so);
         heur.add(planner::solve(*problem, x_heur, so), o.acceptable_inf_pr);
         naive.add(planner::solve(*problem, x_naive, so), o.acceptable_inf_pr);

@@ -55,7 +55,8 @@ class LmtrInitializer final : public TrajectoryInitializer {
   // segment layout cannot describe (horizon other than 1.2 s).
   planner::Task prepare(const InitializerInput& input) override;
   // The decoded tau in this problem's variables, its first base node and first footholds set to
-  // the task's initial state, everything clipped into the variable bounds.
+  // the task's initial state, the base made C2 (makeBaseC2), the forces fitted to the dynamics
+  // (fitForcesToDynamics), everything clipped into the bounds.
   std::vector<double> guess(const planner::TrajectoryProblem& problem) override;
 
   // What the last prepare() computed.
@@ -91,6 +92,18 @@ std::vector<double> heuristicGuessWithSegmentFootholds(const planner::Trajectory
 // Sets base node 0 and the first footholds to the problem's initial-state target and clips
 // every variable into its bounds.
 void projectOntoInitialState(const planner::TrajectoryProblem& problem, std::vector<double>* guess);
+
+// Makes the base spline C2 (the problem's base acceleration continuity): keeps every node's
+// position and Euler angles and the first and last nodes' rates, and solves the tridiagonal
+// system v_{k-1} + 4 v_k + v_{k+1} = 3 (p_{k+1} - p_{k-1}) / dt for the interior rates. A decoded
+// tau has small independent errors in positions and rates; their mismatch alone would otherwise
+// show up as large acceleration jumps.
+void makeBaseC2(const planner::ProblemLayout& layout, std::vector<double>* guess);
+
+// Least-change correction of the force variables so the guess satisfies the SRBD dynamics rows
+// (they are linear in the force nodes for fixed base and foot motion): one minimum-norm step
+// f += -J^T (J J^T + eps I)^-1 c over the "dynamics" rows. Friction cones are not enforced here.
+void fitForcesToDynamics(const planner::TrajectoryProblem& problem, std::vector<double>* guess);
 
 struct InitializerConfig {
   std::string type = "heuristic";  // "heuristic" | "lmtr"

@@ -106,6 +106,22 @@ TEST(PlannerJacobian, ConstraintsMatchFiniteDifferencesOnEveryCase) {
   }
 }
 
+TEST(PlannerJacobian, ConstraintsMatchFiniteDifferencesBetweenNodes) {
+  // Dynamics and range of motion sampled off the base nodes (mid-polynomial), the rows whose
+  // base part is a true Hermite interpolation.
+  PlannerParams params;
+  params.dt_dynamics = 0.05;
+  params.dt_range_of_motion = 0.03;
+  std::mt19937 rng(17);
+  for (const char* name : {"trot_1.2s_flat", "trot_midswing_flat"}) {
+    const auto tf = test::loadCase(name);
+    TrajectoryProblem p(test::robotModel(), params, tf.task);
+    const JacCheck c = checkJacobian(p, randomPoint(p, rng));
+    EXPECT_LE(c.max_rel, 1e-6) << name << ": " << c.where;
+    EXPECT_LE(c.outside_pattern, 1e-7) << name;
+  }
+}
+
 TEST(PlannerJacobian, CostGradientMatchesFiniteDifferences) {
   std::mt19937 rng(11);
   for (const auto& name : test::caseNames()) {

@@ -29,6 +29,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -42,8 +43,11 @@ namespace {
 
 const char* kUsage =
     "usage: stride_sil --scenario FILE [options]\n"
-    "  --gait stand|walk|trot|lmtr   overrides the scenario's gait (this issue: only stand runs)\n"
-    "  --mpc-hz F                    MPC rate (used by walk/trot/lmtr once they exist)\n"
+    "  --gait stand|walk|trot|lmtr   overrides the scenario's gait (lmtr: not wired into the runtime yet)\n"
+    "  --mpc-hz F                    MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
+    "  --max-iter N                  Ipopt iterations per MPC cycle (default: walk 30, trot 10)\n"
+    "  --artifacts DIR               walk/trot: write DIR/tracking.csv (planned vs executed) and\n"
+    "                                DIR/solver.csv (cost, inf_pr per iteration per cycle)\n"
     "  --duration S                  sim time (default: the scenario's duration_s)\n"
     "  --seed N                      sensor-noise seed for the simulator\n"
     "  --log PATH                    record all LCM traffic with lcm-logger\n"
@@ -72,8 +76,8 @@ double number(const std::string& opt, const std::string& v, double lo, double hi
 }
 
 struct Args {
-  std::string scenario, gait, log, report, initial = "stand", lcm_url;
-  std::optional<double> mpc_hz, duration, stop_commands_at;
+  std::string scenario, gait, log, report, initial = "stand", lcm_url, artifacts;
+  std::optional<double> mpc_hz, duration, stop_commands_at, max_iter;
   std::optional<unsigned long long> seed;
   bool no_depth = false, inject = false, realtime = false;
   double max_wall_s = 600;
@@ -92,7 +96,9 @@ Args parse(int argc, char** argv) {
       std::exit(0);
     } else if (opt == "--scenario") a.scenario = value();
     else if (opt == "--gait") a.gait = value();
-    else if (opt == "--mpc-hz") a.mpc_hz = number(opt, value(), 0.01, 1000);
+    else if (opt == "--mpc-hz") a.mpc_hz = number(opt, value(), 0.1, 100);
+    else if (opt == "--max-iter") a.max_iter = number(opt, value(), 1, 10000);
+    else if (opt == "--artifacts") a.artifacts = value();
     else if (opt == "--duration") a.duration = number(opt, value(), 0.0025, 1e6);
     else if (opt == "--seed") {
       const std::string v = value();
@@ -278,11 +284,11 @@ int main(int argc, char** argv) {
       usageError(std::string("--gait: ") + e.what());
     }
   }
-  if (gait != stride::scenario::Gait::Stand) {
-    std::cerr << "stride_sil: gait '" << stride::scenario::gaitName(gait)
-              << "' is not implemented yet (the MPC comes in the next issue); only --gait stand runs\n";
+  if (gait == stride::scenario::Gait::Lmtr) {
+    std::cerr << "stride_sil: gait 'lmtr' is not wired into the runtime yet (walk and trot run)\n";
     return 5;
   }
+  const bool walking = gait != stride::scenario::Gait::Stand;
   const double duration = args.duration ? *args.duration : sc.duration_s;
   const std::string url =
       args.lcm_url.empty() ? "udpm://239.255.76.67:" + std::to_string(7700 + getpid() % 10000) + "?ttl=0" : args.lcm_url;
@@ -337,13 +343,22 @@ int main(int argc, char** argv) {
   // fault test stops the commands, generous otherwise so a loaded machine never trips it.
   const std::string lockstep_timeout = args.stop_commands_at ? "0.005" : "10";
   // The onboard ends after the last state of the duration, or when states stop coming.
-  std::vector<std::string> onboard_cmd{binPath("stride_onboard"), "--scenario", args.scenario, "--gait", "stand",
+  std::vector<std::string> onboard_cmd{binPath("stride_onboard"), "--scenario", args.scenario, "--gait",
+                                       stride::scenario::gaitName(gait),
                                        "--duration", std::to_string(duration), "--lcm-url", url,
                                        "--stream-end-timeout-s", "20"};
   if (args.realtime) {
     // The sim's duration decides; the onboard runs until its states stop.
     onboard_cmd[6] = "0";
     onboard_cmd.insert(onboard_cmd.end(), {"--mode", "realtime", "--stream-end-timeout-s", "0.5"});
+  }
+  if (args.mpc_hz) onboard_cmd.insert(onboard_cmd.end(), {"--mpc-hz", std::to_string(*args.mpc_hz)});
+  if (args.max_iter) onboard_cmd.insert(onboard_cmd.end(), {"--max-iter", std::to_string(static_cast<int>(*args.max_iter))});
+  if (walking && !args.artifacts.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(args.artifacts, ec);
+    onboard_cmd.insert(onboard_cmd.end(), {"--tracking-csv", args.artifacts + "/tracking.csv", "--solver-csv",
+                                           args.artifacts + "/solver.csv"});
   }
   if (args.stop_commands_at) {
     onboard_cmd.push_back("--stop-commands-at");
@@ -389,7 +404,7 @@ int main(int argc, char** argv) {
   r["scenario"] = sc.name;
   r["gait"] = stride::scenario::gaitName(gait);
   r["mpc_hz"] = args.mpc_hz ? nlohmann::json(*args.mpc_hz) : (sc.mpc_hz ? nlohmann::json(*sc.mpc_hz) : nlohmann::json(nullptr));
-  r["mpc_active"] = false;
+  r["mpc_active"] = walking;
   r["mode"] = args.realtime ? "realtime" : "lockstep";
   const double sim_time = s.value("sim_time_s", 0.0);
   r["sim_time_s"] = sim_time;
@@ -422,11 +437,12 @@ int main(int argc, char** argv) {
   r["base_pos_max_err_m"] = o.value("base_pos_max_err_m", 0.0);
   r["base_rot_max_err_deg"] = o.value("base_rot_max_err_deg", 0.0);
   r["tracked_from_s"] = o.value("tracked_from_s", 0.0);
-  r["replans"] = 0;
-  r["failed_solves"] = 0;
-  r["fallbacks"] = 0;
-  r["solve_ms"] = {{"p50", 0.0}, {"p99", 0.0}, {"max", 0.0}};
-  r["iterations"] = {{"p50", 0}, {"max", 0}};
+  // The MPC's figures (zero for stand, which plans nothing).
+  r["replans"] = o.value("replans", 0);
+  r["failed_solves"] = o.value("mpc_failed_solves", 0);
+  r["fallbacks"] = o.value("mpc_fallbacks", 0);
+  r["solve_ms"] = o.contains("solve_ms") ? o["solve_ms"] : nlohmann::json{{"p50", 0.0}, {"p99", 0.0}, {"max", 0.0}};
+  r["iterations"] = o.contains("iterations") ? o["iterations"] : nlohmann::json{{"p50", 0}, {"max", 0}};
   r["wbc_ms"] = o["wbc_ms"];
   r["wbc_qp_iterations"] = o["wbc_qp_iterations"];
   r["wbc_failed_solves"] = o.value("failed_solves", 0);

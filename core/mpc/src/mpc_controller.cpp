@@ -1,5 +1,6 @@
 #include "stride/mpc/mpc_controller.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -82,8 +83,9 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
   report->constraints = problem->numConstraints();
 
   RefreshingProvider provider(updates, prev, t_next, config_.alpha, problem->initialStateTarget(), report);
-  const planner::SolveResult r =
-      planner::solve(*problem, x0, config_.solver, config_.in_solver_updates ? &provider : nullptr);
+  planner::SolverOptions options = config_.solver;
+  if (!prev) options.max_iterations = std::max(options.max_iterations, config_.first_cycle_max_iterations);
+  const planner::SolveResult r = planner::solve(*problem, x0, options, config_.in_solver_updates ? &provider : nullptr);
   report->stats = r.stats;
   const bool finite = std::isfinite(r.stats.final_inf_pr) && std::isfinite(r.stats.final_cost);
   if (!finite || !(r.stats.final_inf_pr <= config_.accept_max_violation)) {

@@ -195,9 +195,9 @@ nlohmann::json WalkingStack::summary() const {
   j["initializer"] = controller_->initializer().name();
   j["replans"] = c.accepted;
   j["mpc_cycles"] = c.cycles;
-  j["failed_solves"] = c.failed;
-  j["late_solves"] = c.late;
-  j["fallbacks"] = c.fallbacks;
+  j["mpc_failed_solves"] = c.failed;
+  j["mpc_late_solves"] = c.late;
+  j["mpc_fallbacks"] = c.fallbacks;
   j["goal_clamped_cycles"] = c.goal_clamped;
   j["solve_ms"] = percentiles(c.solve_ms);
   j["iterations"] = percentiles(c.iterations);

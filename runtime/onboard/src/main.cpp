@@ -4,6 +4,9 @@
 
 #include <stride/runtime/lcm_hal.hpp>
 #include <stride/runtime/onboard.hpp>
+#ifdef STRIDE_HAVE_MPC
+#include <stride/runtime/walking.hpp>
+#endif
 
 #include <cmath>
 #include <csignal>
@@ -15,7 +18,11 @@ namespace {
 
 const char* kUsage =
     "usage: stride_onboard --scenario FILE [options]\n"
-    "  --gait stand|walk|trot|lmtr  overrides the scenario's gait (only stand is implemented yet)\n"
+    "  --gait stand|walk|trot|lmtr  overrides the scenario's gait (lmtr: not wired into the runtime yet)\n"
+    "  --mpc-hz F                   MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
+    "  --max-iter N                 Ipopt iterations per MPC cycle (default: walk 30, trot 10)\n"
+    "  --tracking-csv PATH          write planned vs executed base and feet (walk, trot)\n"
+    "  --solver-csv PATH            write cost and inf_pr per iteration per MPC cycle (walk, trot)\n"
     "  --mode lockstep|realtime     lockstep (default): one tick per state, sim time as the clock\n"
     "  --duration S                 runtime seconds to run (default: the scenario's duration_s;\n"
     "                               0: until the state stream ends)\n"
@@ -45,7 +52,9 @@ int main(int argc, char** argv) {
   using namespace stride::runtime;
   OnboardConfig cfg;
   cfg.lcm_url = kDefaultLcmUrl;
-  std::string gait;
+  std::string gait, tracking_csv, solver_csv;
+  double mpc_hz = 0.0;
+  int max_iter = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string opt = argv[i];
     auto value = [&]() -> std::string {
@@ -71,6 +80,10 @@ int main(int argc, char** argv) {
     else if (opt == "--stream-end-timeout-s") cfg.loop.stream_end_timeout = fromSeconds(number(opt, value(), 0.01, 1e5));
     else if (opt == "--watchdog-ms") cfg.loop.watchdog = fromSeconds(number(opt, value(), 1, 1e6) * 1e-3);
     else if (opt == "--stop-commands-at") cfg.loop.stop_commands_after_s = number(opt, value(), 0, 1e6);
+    else if (opt == "--mpc-hz") mpc_hz = number(opt, value(), 0.1, 100);
+    else if (opt == "--max-iter") max_iter = static_cast<int>(number(opt, value(), 1, 10000));
+    else if (opt == "--tracking-csv") tracking_csv = value();
+    else if (opt == "--solver-csv") solver_csv = value();
     else usageError("unknown option '" + opt + "'");
   }
   if (cfg.scenario_path.empty()) usageError("--scenario FILE is required");
@@ -82,10 +95,25 @@ int main(int argc, char** argv) {
   }
   try {
     const stride::scenario::Gait g = gait.empty() ? cfg.scenario.gait : stride::scenario::parseGait(gait);
+    cfg.scenario.gait = g;
     if (g != stride::scenario::Gait::Stand) {
-      std::cerr << "stride_onboard: gait '" << stride::scenario::gaitName(g)
-                << "' is not implemented yet (the MPC comes next); only 'stand' runs\n";
+#ifdef STRIDE_HAVE_MPC
+      cfg.extension = [=](const OnboardConfig& c, const stride::robot::RobotDescription& robot, RuntimeClock* clock) {
+        WalkingOptions o;
+        o.scenario = c.scenario;
+        o.lockstep = c.lockstep;
+        o.lcm_url = c.lcm_url;
+        o.start_s = c.stand_up_s + 0.5;
+        o.rate_hz = mpc_hz;
+        o.max_iterations = max_iter;
+        o.tracking_csv = tracking_csv;
+        o.solver_csv = solver_csv;
+        return std::unique_ptr<OnboardExtension>(std::make_unique<WalkingStack>(o, robot, clock));
+      };
+#else
+      std::cerr << "stride_onboard: gait '" << stride::scenario::gaitName(g) << "' needs the MPC, not built here\n";
       return 5;
+#endif
     }
   } catch (const std::exception& e) {
     usageError(std::string("--gait: ") + e.what());

@@ -76,11 +76,14 @@ std::string runOnboard(const OnboardConfig& config) {
   // > 0: that long; 0: the scenario's duration; < 0: until the state stream ends.
   loop.duration_s = config.duration_s > 0 ? config.duration_s : (config.duration_s < 0 ? 0.0 : config.scenario.duration_s);
   loop.settle_s = config.stand_up_s + config.settle_extra_s;
-  WbcLoop wbc_loop(loop, &hal, clock.get(), &controller, &reference);
+  std::unique_ptr<OnboardExtension> extension;
+  if (config.extension) extension = config.extension(config, description, clock.get());
+  WbcLoop wbc_loop(loop, &hal, clock.get(), &controller, extension ? extension->reference() : &reference);
 
   TimingPublisher publisher(config.lcm_url, clock.get());
   std::int64_t wbc_overruns = 0;
   publisher.add(ThreadTimingInfo{&wbc_loop.timing(), false, false, loop.cpu, &wbc_overruns});
+  if (extension) extension->addTiming(&publisher);
   TaskOptions telemetry_options;
   telemetry_options.name = "telemetry";
   telemetry_options.period = fromSeconds(config.telemetry_period_s);
@@ -88,9 +91,11 @@ std::string runOnboard(const OnboardConfig& config) {
   PeriodicTask telemetry(telemetry_options, clock.get(), [&](Nanos) { publisher.publishWindow(); });
   telemetry.start();
 
+  if (extension) extension->start();
   std::thread wbc_thread([&] { wbc_loop.run(); });
   wbc_thread.join();
   clock->stop();
+  if (extension) extension->stop();
   telemetry.stopAndJoin();
   const WbcLoopStats& st = wbc_loop.stats();
   wbc_overruns = st.overruns_skipped;
@@ -134,6 +139,7 @@ std::string runOnboard(const OnboardConfig& config) {
   j["memory_locked"] = st.memory_locked;
   j["timing_messages"] = publisher.messagesPublished();
   j["command_digest"] = hex64(st.command_digest);
+  if (extension) j.update(nlohmann::json::parse(extension->summaryJson()));
   return j.dump();
 }
 

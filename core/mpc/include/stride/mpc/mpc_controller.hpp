@@ -47,7 +47,10 @@ struct MpcConfig {
   PredictionGains alpha;
   SegmentLimits limits;
   planner::SolverOptions solver;   // max_iterations = N
-  double accept_max_violation = 2e-2;  // a plan whose worst constraint violation is above this is not used
+  double accept_max_violation = 5e-2;  // a plan whose worst constraint violation is above this is not used
+                                       // (rows are SI: m, m/s^2 for the 1/m-scaled dynamics, ...)
+  int first_cycle_max_iterations = 200;  // without a previous plan (start, or after it ran out): the
+                                         // robot stands meanwhile, so the first plan may take longer
   bool in_solver_updates = true;       // refresh the initial-state target at every iteration
 };
 

@@ -6,6 +6,7 @@
 
 #include <stride/runtime/mpc_runtime.hpp>
 #include <stride/runtime/mpc_telemetry.hpp>
+#include <stride/runtime/onboard.hpp>
 #include <stride/runtime/periodic_task.hpp>
 #include <stride/runtime/telemetry.hpp>
 #include <stride/scenario/scenario.hpp>
@@ -47,14 +48,15 @@ struct WalkingOptions {
   int mpc_cpu = -1;
 };
 
-class WalkingStack {
+class WalkingStack final : public OnboardExtension {
  public:
   WalkingStack(const WalkingOptions& options, const robot::RobotDescription& robot, RuntimeClock* clock);
-  ~WalkingStack();
-  ReferenceSource* reference() { return reference_.get(); }
-  void addTiming(TimingPublisher* publisher);
-  void start();
-  void stop();  // stops the tasks and joins; idempotent
+  ~WalkingStack() override;
+  ReferenceSource* reference() override { return reference_.get(); }
+  void addTiming(TimingPublisher* publisher) override;
+  void start() override;
+  void stop() override;  // stops the tasks and joins; idempotent
+  std::string summaryJson() const override { return summary().dump(); }
   nlohmann::json summary() const;
 
  private:

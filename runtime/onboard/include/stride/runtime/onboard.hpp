@@ -13,9 +13,28 @@
 #include <stride/scenario/scenario.hpp>
 #include <stride/wbc/types.hpp>
 
+#include <functional>
+#include <memory>
 #include <string>
 
 namespace stride::runtime {
+
+class TimingPublisher;
+struct OnboardConfig;
+
+// Locomotion beyond standing (walk, trot: the MPC and its threads) plugs in here. The executable
+// builds it (runtime/mpc's WalkingStack), so the onboard core does not depend on the planner.
+class OnboardExtension {
+ public:
+  virtual ~OnboardExtension() = default;
+  virtual ReferenceSource* reference() = 0;       // replaces the stand reference for the WBC
+  virtual void addTiming(TimingPublisher* publisher) = 0;
+  virtual void start() = 0;                       // after the telemetry task, before the WBC thread
+  virtual void stop() = 0;                        // after the WBC thread ended (unblocks and joins)
+  virtual std::string summaryJson() const = 0;    // a JSON object merged into the run summary
+};
+using OnboardExtensionFactory =
+    std::function<std::unique_ptr<OnboardExtension>(const OnboardConfig&, const robot::RobotDescription&, RuntimeClock*)>;
 
 struct OnboardConfig {
   std::string scenario_path;
@@ -28,6 +47,7 @@ struct OnboardConfig {
   WbcLoopOptions loop;
   wbc::WbcGains gains;
   double telemetry_period_s = 1.0;
+  OnboardExtensionFactory extension;  // empty: stand / scripted base motion
 };
 
 // Runs until the duration or the end of the state stream; returns the summary as one JSON line.

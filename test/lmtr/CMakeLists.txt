@@ -19,3 +19,8 @@ if(TARGET stride_lmtr_gen)
     LIBS stride_lmtr stride_lmtr_expert stride_planner_robot stride_init nlohmann_json::nlohmann_json)
   add_dependencies(test_lmtr_pipeline stride_lmtr_gen)
 endif()
+if(TARGET stride_mpc AND TARGET stride_planner_robot)
+  stride_add_gtest(test_lmtr_mpc_adapter LABEL unit
+    SOURCES test_lmtr_mpc_adapter.cpp
+    LIBS stride_lmtr stride_mpc stride_planner_robot)
+endif()

@@ -210,6 +210,7 @@ TEST(MpcController, AFailedCycleSaysWhyAndReturnsNoPlan) {
   Fixture fx;
   mpc::MpcConfig cfg;
   cfg.solver.max_iterations = 1;  // cannot converge in one iteration from a naive guess
+  cfg.first_cycle_max_iterations = 1;
   mpc::MpcController mpc(fx.robot, fx.model, fx.params, cfg, std::make_unique<mpc::RecedingHeuristic>());
   const planner::Task start = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
   mpc::Measurement m;

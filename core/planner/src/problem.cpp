@@ -172,6 +172,7 @@ void PlannerParams::validate() const {
   if (!(dt_range_of_motion > 0.0)) fail("dt_range_of_motion must be > 0");
   if (!(min_stance > 0.0) || !(max_stance >= min_stance)) fail("stance duration bounds must satisfy 0 < min <= max");
   if (!(min_swing > 0.0) || !(max_swing >= min_swing)) fail("swing duration bounds must satisfy 0 < min <= max");
+  if (!(max_apex_height > apex_clearance)) fail("max_apex_height must be above apex_clearance");
   if (!(max_touchdown_speed >= 0.0)) fail("max_touchdown_speed must be >= 0");
   if (force_polys_per_stance < 2) fail("force_polys_per_stance must be >= 2");
   if (!(max_pitch_roll > 0.0 && max_pitch_roll < 1.5)) fail("max_pitch_roll must be in (0, 1.5)");
@@ -499,6 +500,7 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
     I.g_lo[I.row_clear + 3 * i + 1] = params.swing_clearance;
     I.g_lo[I.row_clear + 3 * i + 2] = params.swing_clearance;
     for (int k = 0; k < 3; ++k) I.g_hi[I.row_clear + 3 * i + k] = kInf;
+    I.g_hi[I.row_clear + 3 * i] = params.max_apex_height;
   }
   for (int k = 0; k < num_force_nodes; ++k) {
     const int r = I.row_force + 5 * k;

@@ -10,6 +10,7 @@ void ContactLogic::reset() {
   initialized_.fill(false);
   regain_events_ = 0;
   for (auto& v : last_swing_vel_) v.setZero();
+  no_contact_ticks_.fill(0);
 }
 
 void ContactLogic::update(double time, const ContactFlags& measured, const FootArray& foot_pos, WbcReference* ref) {
@@ -29,6 +30,16 @@ void ContactLogic::update(double time, const ContactFlags& measured, const FootA
       next = FootMode::Swing;
     } else if (measured[l]) {
       next = FootMode::Stance;
+      no_contact_ticks_[l] = 0;
+    } else if (mode_[l] == FootMode::Stance && ++no_contact_ticks_[l] > gains_.stance_loss_ticks) {
+      // A stance foot that has lost contact for longer than a sensor flicker: the no-slip
+      // constraint on a foot in the air asks forces the ground cannot give (the QP then fails);
+      // bring it back down as a late foot instead.
+      next = FootMode::Regain;
+      ++regain_events_;
+      regain_start_pos_[l] = foot_pos[l];
+      regain_start_time_[l] = time;
+      regain_speed_[l] = gains_.regain_min_speed;
     } else if (mode_[l] == FootMode::Swing) {
       // Planned touchdown passed without contact: start the downward continuation from where
       // the foot is, at the plan's touchdown speed.

@@ -62,8 +62,10 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     p.gait.timing.duty_factor = 0.5;
     p.gait.timing.cycle_factor = 0.5;  // cycle 0.6 s
     p.gait.timing.offsets = {0.02, 0.27, 0.27, 0.02};
-    p.max_speed_mps = 0.5;
-    p.max_iterations = 10;
+    // Measured with stride_walk_debug on flat_goal_3m: 0.25 m/s and 50 iterations reach the 3 m
+    // goal without a fall (0.35 m/s fell at 6.5 s; 30 iterations fail too many cycles).
+    p.max_speed_mps = 0.25;
+    p.max_iterations = 50;
   }
   if (rate_hz > 0.0) p.rate_hz = rate_hz;
   return p;
@@ -79,6 +81,10 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   if (options_.scenario.gait == scenario::Gait::Stand) throw std::invalid_argument("WalkingStack: gait 'stand' plans nothing");
   if (options_.scenario.gait == scenario::Gait::Lmtr)
     throw std::invalid_argument("gait 'lmtr': the LMTR initializer is not wired into the runtime yet");
+  // Regularize base height and attitude: without it plans sag the base by 10 cm and bend the
+  // knees into the 80 N m torque limit (measured with stride_walk_debug).
+  params_.w_base_height = 10.0;
+  params_.w_base_attitude = 10.0;
   mpc::MpcConfig cfg;
   cfg.gait = preset_.gait;
   cfg.limits.max_distance = preset_.max_speed_mps * preset_.gait.horizon;

@@ -51,6 +51,8 @@ struct PlannerParams {
   double duration_window = 0.15;
   double lift_off_margin = 0.02;  // a stance foot at t0 lifts off at least this long after t0
   double apex_clearance = 0.05;   // apex above terrain (foot surface), m
+  double max_apex_height = 0.12;  // apex at most this far above the terrain: a higher swing in the
+                                  // same time needs leg accelerations the 80 N m joints cannot give
   double swing_clearance = 0.01;  // elsewhere in swing (sampled at the middle of each swing polynomial)
   double max_touchdown_speed = 0.5;  // m/s downward allowed at touchdown (Sec. III-F); 0: vz = 0
   double max_pitch_roll = 1.0;    // rad, bound on roll and pitch (Euler singularity at pi/2)

@@ -35,6 +35,7 @@ class ContactLogic {
   std::array<double, kNumLegs> regain_start_time_{};
   std::array<double, kNumLegs> regain_speed_{};
   std::array<Vec3, kNumLegs> last_swing_vel_{};
+  std::array<int, kNumLegs> no_contact_ticks_{};
   int regain_events_ = 0;
 };
 

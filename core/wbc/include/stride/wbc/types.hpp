@@ -74,6 +74,7 @@ struct WbcGains {
   double torque_limit = 80.0;        // N m (also taken from the URDF, the smaller wins)
   double regain_min_speed = 0.15;    // m/s, contact regain descent when the plan gives none
   double regain_max_depth = 0.20;    // m below the planned touchdown before a late foot stops
+  int stance_loss_ticks = 8;         // a stance foot without contact this many ticks becomes a late foot
   // Low-level joint PD sent with the feed-forward torque (about the predicted motion).
   double joint_kp = 0.0, joint_kd = 1.0;
   // QP sizing: false keeps one fixed-size problem (18 + 12 variables, non-stance forces pinned

@@ -1,0 +1,5 @@
+if(TARGET stride_mpc AND TARGET stride_sim_core)
+  add_executable(stride_walk_debug main.cpp)
+  target_link_libraries(stride_walk_debug PRIVATE stride_mpc stride_planner_robot stride_sim_core stride_wbc)
+  stride_target_warnings(stride_walk_debug)
+endif()

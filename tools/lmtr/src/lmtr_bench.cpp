@@ -114,7 +114,22 @@ struct Curves {
       else ++never;
     }
     std::vector<double> its(iterations.begin(), iterations.end());
-    return json{{"runs", cost.size()},
+    // Other thresholds from the recorded curves: mean iterations over the runs that got there.
+    json by_threshold = json::object();
+    for (double th : {1e-2, 1e-3, 1e-4}) {
+      std::vector<double> got;
+      int missed = 0;
+      for (const auto& run : inf_pr) {
+        const auto it = std::find_if(run.begin(), run.end(), [&](double v) { return v <= th; });
+        if (it == run.end()) ++missed;
+        else got.push_back(static_cast<double>(it - run.begin()));
+      }
+      char key[16];
+      std::snprintf(key, sizeof(key), "%.0e", th);
+      by_threshold[key] = json{{"mean", got.empty() ? -1.0 : std::accumulate(got.begin(), got.end(), 0.0) / static_cast<double>(got.size())},
+                               {"median", percentile(got, 0.5)}, {"never", missed}};
+    }
+    return json{{"iterations_to_inf_pr", by_threshold},{"runs", cost.size()},
                 {"converged", converged},
                 {"mean_cost", mean(cost, length)},
                 {"mean_inf_pr", mean(inf_pr, length)},

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# How models/lmtr_flat_v1.lmtr and models/lmtr_terrain_v1.lmtr were made (and the Fig. 7 figures
+# in models/README.md). About an hour on 2 busy cores; set WORK to keep the data elsewhere.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+build="${STRIDE_BUILD_DIR:-$root/build}"
+work="${WORK:-$root/build/lmtr_work}"
+mkdir -p "$work"
+gen="$build/bin/stride_lmtr_gen"
+train="/usr/bin/python3 $root/tools/lmtr/train_cvae.py"
+
+"$gen" --kind flat --out "$work/flat_s1" --tasks 400 --of 16 --jobs 2 --seed 1
+$train --dataset "$work/flat_s1" --out "$root/models/lmtr_flat_v1.lmtr" \
+  --epochs 400 --hidden 256,256 --batch 128 --lr 1e-3 --beta 0.05 --eval-every 50 --quiet
+
+"$gen" --kind terrain --out "$work/terrain_s1" --tasks 30 --segments 3 --of 6 --jobs 2 --seed 1
+$train --dataset "$work/terrain_s1" --out "$root/models/lmtr_terrain_v1.lmtr" \
+  --epochs 300 --hidden 128,128 --batch 32 --lr 1e-3 --beta 0.05 --eval-every 50 --quiet
+
+# Held-out tasks (seed 1000, not used in training).
+"$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 10 --cycles 3 --max-iter 60 \
+  --out-json "$root/models/lmtr_flat_v1.fig7.json" --png "$root/models/lmtr_flat_v1.fig7.png"

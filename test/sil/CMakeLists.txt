@@ -1,3 +1,6 @@
 # Simulation in the loop: stride_sil runs stride_sim + stride_onboard over LCM in lockstep.
 stride_add_gtest(test_sil LABEL sil SOURCES test_sil.cpp LIBS nlohmann_json::nlohmann_json stride_lcm_types TIMEOUT 240)
 add_dependencies(test_sil stride_sil stride_sim stride_onboard)
+
+stride_add_gtest(test_walking LABEL sil SOURCES test_walking.cpp LIBS nlohmann_json::nlohmann_json TIMEOUT 900)
+add_dependencies(test_walking stride_sil stride_sim stride_onboard)

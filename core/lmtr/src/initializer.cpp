@@ -14,7 +14,6 @@ namespace stride::lmtr {
 
 namespace fv = planner::foot_var;
 namespace bv = planner::base_var;
-constexpr double kRidge = 1e-1;
 
 using Vec3 = Eigen::Vector3d;
 
@@ -108,7 +107,7 @@ void makeBaseC2(const planner::ProblemLayout& L, std::vector<double>* guess) {
   }
 }
 
-void fitForcesToDynamics(const planner::TrajectoryProblem& problem, std::vector<double>* guess) {
+void fitForcesToDynamics(const planner::TrajectoryProblem& problem, std::vector<double>* guess, double ridge) {
   const planner::ProblemLayout& L = *problem.layout();
   const auto group = std::find_if(problem.rowGroups().begin(), problem.rowGroups().end(),
                                   [](const planner::RowGroup& g) { return g.name == "dynamics"; });
@@ -138,7 +137,7 @@ void fitForcesToDynamics(const planner::TrajectoryProblem& problem, std::vector<
     if (r >= 0 && r < rows && j >= 0) J(r, j) += values[e];
   }
   Eigen::MatrixXd JJt = J * J.transpose();
-  JJt.diagonal().array() += kRidge * std::max(1.0, JJt.diagonal().maxCoeff());
+  JJt.diagonal().array() += ridge * std::max(1.0, JJt.diagonal().maxCoeff());
   const Eigen::VectorXd step = -J.transpose() * JJt.ldlt().solve(c);
   for (int j = 0; j < cols; ++j) x[static_cast<std::size_t>(force_vars[static_cast<std::size_t>(j)])] += step[j];
 }
@@ -147,10 +146,14 @@ std::vector<double> LmtrInitializer::guess(const planner::TrajectoryProblem& pro
   if (!prepared_) throw std::logic_error("LmtrInitializer::guess before prepare");
   std::vector<double> v = decodeSegment(tau_, frame_, *problem.layout());
   projectOntoInitialState(problem, &v);
-  makeBaseC2(*problem.layout(), &v);
-  projectOntoInitialState(problem, &v);
-  fitForcesToDynamics(problem, &v);
-  projectOntoInitialState(problem, &v);
+  if (guess_options_.make_base_c2) {
+    makeBaseC2(*problem.layout(), &v);
+    projectOntoInitialState(problem, &v);
+  }
+  if (guess_options_.fit_forces) {
+    fitForcesToDynamics(problem, &v, guess_options_.force_ridge);
+    projectOntoInitialState(problem, &v);
+  }
   return v;
 }
 

@@ -31,7 +31,8 @@ struct BenchOptions {
   double acceptable_inf_pr = 1e-3;
   int decoder_runs = 2000;
   bool json_only = false;
-  bool diagnose = false;  // per constraint group violation of each guess (stderr)
+  bool diagnose = false;
+  lmtr::LmtrGuessOptions guess;  // per constraint group violation of each guess (stderr)
   std::string out_json, png;
   std::vector<std::pair<std::string, std::string>> ipopt_options;  // applied to every solve
 };
@@ -39,7 +40,8 @@ struct BenchOptions {
 const char* kUsage =
     "usage: stride_bench lmtr --model FILE [--kind flat|terrain] [--tasks N] [--cycles N] [--max-iter N]\n"
     "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
-    "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)";
+    "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
+    "                         [--no-c2] [--no-force-fit] [--force-ridge R] [--diagnose]";
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
@@ -154,6 +156,14 @@ BenchOptions parse(const std::vector<std::string>& args) {
       o.diagnose = true;
       continue;
     }
+    if (a == "--no-c2") {
+      o.guess.make_base_c2 = false;
+      continue;
+    }
+    if (a == "--no-force-fit") {
+      o.guess.fit_forces = false;
+      continue;
+    }
     if (i + 1 >= args.size()) throw std::invalid_argument("unknown option or missing value: '" + a + "'");
     const std::string v = args[++i];
     if (a == "--model") o.model = v;
@@ -165,6 +175,7 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else if (a == "--acceptable-inf-pr") o.acceptable_inf_pr = std::stod(v);
     else if (a == "--decoder-runs") o.decoder_runs = std::stoi(v);
     else if (a == "--out-json") o.out_json = v;
+    else if (a == "--force-ridge") o.guess.force_ridge = std::stod(v);
     else if (a == "--png") o.png = v;
     else if (a == "--ipopt") {
       const auto eq = v.find('=');
@@ -191,6 +202,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
   }
   try {
     auto lmtr_init = lmtr::LmtrInitializer::fromFile(o.model, o.kind);
+    lmtr_init->guessOptions() = o.guess;
     const planner::PlannerModel model =
         planner::makePlannerModel(robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath()));
     const planner::PlannerParams params;

@@ -1,0 +1,54 @@
+// The models shipped in models/ load as what they claim to be, decode a real task into a
+// guess of the planner's size, and decode (look-up + MLP) in well under the 1 ms budget.
+
+#include <stride/lmtr/initializer.hpp>
+#include <stride/planner/robot_model.hpp>
+#include <stride/robot/robot_description.hpp>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+
+using namespace stride;
+
+namespace {
+
+void checkShipped(const std::string& file, lmtr::TaskKind kind) {
+  const std::string path = std::string(STRIDE_SOURCE_DIR) + "/models/" + file;
+  auto init = lmtr::LmtrInitializer::fromFile(path, kind);
+  EXPECT_EQ(init->model().kind(), lmtr::taskKindName(kind));
+  const planner::PlannerModel pm =
+      planner::makePlannerModel(robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath()));
+  planner::Task task = planner::standingTask(pm, std::make_shared<terrain::FlatTerrain>(0.0), 0.0, 0.1, 0.2);
+  task.horizon = 1.2;
+  std::vector<lmtr::TerrainFeature> edges;
+  if (kind == lmtr::TaskKind::kTerrain) edges.push_back({0.7, 0.0, 0.1, 0.0});
+  const planner::Task prepared = init->prepare({task, lmtr::Pose2{0.6, 0.0, 0.0}, edges});
+  EXPECT_GT(prepared.goal.x, task.start.position.x()) << "the decoded segment should move forward";
+  planner::TrajectoryProblem problem(pm, planner::PlannerParams{}, prepared);
+  const std::vector<double> x0 = init->guess(problem);
+  ASSERT_EQ(static_cast<int>(x0.size()), problem.numVariables());
+  for (double v : x0) ASSERT_TRUE(std::isfinite(v));
+  Eigen::VectorXd x = init->x();
+  std::vector<double> ms;
+  for (int i = 0; i < 200; ++i) {
+    x[2] = 0.002 * i;
+    const auto t0 = std::chrono::steady_clock::now();
+    init->decodeX(x);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::nth_element(ms.begin(), ms.begin() + 100, ms.end());
+  std::printf("%s: %d expert pairs, decode median %.4f ms\n", file.c_str(), init->model().numPairs(), ms[100]);
+  EXPECT_LT(ms[100], 1.0);
+}
+
+}  // namespace
+
+TEST(LmtrShippedModels, FlatModelLoadsAndDecodes) { checkShipped("lmtr_flat_v1.lmtr", lmtr::TaskKind::kFlat); }
+TEST(LmtrShippedModels, TerrainModelLoadsAndDecodes) { checkShipped("lmtr_terrain_v1.lmtr", lmtr::TaskKind::kTerrain); }
+TEST(LmtrShippedModels, AFlatModelIsRefusedForTerrainTasks) {
+  EXPECT_THROW(lmtr::LmtrInitializer::fromFile(std::string(STRIDE_SOURCE_DIR) + "/models/lmtr_flat_v1.lmtr",
+                                               lmtr::TaskKind::kTerrain),
+               lmtr::ModelError);
+}

@@ -46,6 +46,7 @@ const char* kUsage =
     "  --gait stand|walk|trot|lmtr   overrides the scenario's gait (lmtr: not wired into the runtime yet)\n"
     "  --mpc-hz F                    MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
     "  --max-iter N                  Ipopt iterations per MPC cycle (default: walk 30, trot 10)\n"
+    "  --frames DIR                  the simulator renders PNG frames into DIR (every 0.5 s of sim time)\n"
     "  --artifacts DIR               walk/trot: write DIR/tracking.csv (planned vs executed) and\n"
     "                                DIR/solver.csv (cost, inf_pr per iteration per cycle)\n"
     "  --duration S                  sim time (default: the scenario's duration_s)\n"
@@ -76,7 +77,7 @@ double number(const std::string& opt, const std::string& v, double lo, double hi
 }
 
 struct Args {
-  std::string scenario, gait, log, report, initial = "stand", lcm_url, artifacts;
+  std::string scenario, gait, log, report, initial = "stand", lcm_url, artifacts, frames;
   std::optional<double> mpc_hz, duration, stop_commands_at, max_iter;
   std::optional<unsigned long long> seed;
   bool no_depth = false, inject = false, realtime = false;
@@ -99,6 +100,7 @@ Args parse(int argc, char** argv) {
     else if (opt == "--mpc-hz") a.mpc_hz = number(opt, value(), 0.1, 100);
     else if (opt == "--max-iter") a.max_iter = number(opt, value(), 1, 10000);
     else if (opt == "--artifacts") a.artifacts = value();
+    else if (opt == "--frames") a.frames = value();
     else if (opt == "--duration") a.duration = number(opt, value(), 0.0025, 1e6);
     else if (opt == "--seed") {
       const std::string v = value();
@@ -372,6 +374,11 @@ int main(int argc, char** argv) {
     sim_cmd.push_back(std::to_string(*args.seed));
   }
   if (args.no_depth) sim_cmd.push_back("--no-depth");
+  if (!args.frames.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(args.frames, ec);
+    sim_cmd.insert(sim_cmd.end(), {"--render-dir", args.frames, "--render-every", "0.5"});
+  }
   if (args.realtime) sim_cmd.insert(sim_cmd.end(), {"--mode", "realtime"});
 
   const auto wall_start = std::chrono::steady_clock::now();

@@ -96,8 +96,7 @@ MpcRuntime::MpcRuntime(const MpcRuntimeConfig& config, const robot::RobotDescrip
       on_cycle_(std::move(on_cycle)),
       done_through_(config.start_s) {
   if (!(config.rate_hz > 0.0)) throw std::invalid_argument("MpcRuntime: rate_hz must be > 0");
-  counters_.solve_ms.reserve(100000);
-  counters_.iterations.reserve(100000);
+  records_.reserve(100000);
 }
 
 void MpcRuntime::release(Nanos t_k_ns) {
@@ -110,24 +109,23 @@ void MpcRuntime::release(Nanos t_k_ns) {
     const mpc::Measurement now = mpc::measure(s, robot_, controller_->model());
     Updates updates(this, t_k);
     plan = controller_->cycle(k_, t_next, now, &updates, goal_(t_k), terrain_(t_k), current_.get(), &report);
-    ++counters_.cycles;
-    counters_.solve_ms.push_back(report.stats.solve_ms);
-    counters_.iterations.push_back(report.stats.iterations);
-    if (report.goal_clamped) ++counters_.goal_clamped;
+    MpcCycleRecord rec;
+    rec.t_next = t_next;
+    rec.solve_ms = report.stats.solve_ms;
+    rec.iterations = report.stats.iterations;
+    rec.goal_clamped = report.goal_clamped;
     if (plan && !config_.lockstep && toSeconds(clock_->now()) > t_next) {
-      ++counters_.late;
+      rec.late = true;
       report.accepted = false;
       report.reason = "late: finished after the plan's start";
       plan.reset();
     }
     if (plan) {
-      ++counters_.accepted;
+      rec.accepted = true;
       plans_->publish(plan);
       current_ = plan;
-    } else {
-      if (report.reason.rfind("late", 0) != 0) ++counters_.failed;
-      ++counters_.fallbacks;
     }
+    records_.push_back(rec);
     if (on_cycle_) on_cycle_(report, plan.get());
     ++k_;
   }
@@ -136,6 +134,22 @@ void MpcRuntime::release(Nanos t_k_ns) {
     done_through_ = std::max(done_through_, t_next);
   }
   done_cv_.notify_all();
+}
+
+MpcCounters MpcRuntime::counters(double end_time) const {
+  MpcCounters c;
+  for (const MpcCycleRecord& r : records_) {
+    if (r.t_next > end_time + 1e-9) continue;
+    ++c.cycles;
+    c.solve_ms.push_back(r.solve_ms);
+    c.iterations.push_back(r.iterations);
+    if (r.goal_clamped) ++c.goal_clamped;
+    if (r.accepted) ++c.accepted;
+    else ++c.fallbacks;
+    if (r.late) ++c.late;
+    else if (!r.accepted) ++c.failed;
+  }
+  return c;
 }
 
 void MpcRuntime::waitForPlansUpTo(double t) {
@@ -187,10 +201,11 @@ void PlanReferenceSource::sample(double t, const wbc::WbcState& state, const wbc
 void PlanReferenceSource::sampleReference(double t, const wbc::WbcState& state, const wbc::FootArray& feet,
                                           wbc::WbcReference* ref) {
   history_->push(state);
-  if (barrier_) barrier_->waitForPlansUpTo(t);
+  if (barrier_) barrier_->waitForPlansUpTo(t);  // normally done already in waitUntilReady()
   const mpc::MpcPlan* p = plans_->active(t);
   if (p && p->covers(t)) {
     *ref = mpc::toReference(*p, t, model_);
+    plan_t0_ = p->t0;
     plan_in_force_ = had_plan_ = true;
     holding_ = false;
     return;

@@ -193,7 +193,9 @@ void WalkingStack::stop() {
 }
 
 nlohmann::json WalkingStack::summary() const {
-  const MpcCounters& c = runtime_->counters();
+  wbc::WbcState last;
+  const double end_time = history_.latest(&last) ? last.time : 0.0;
+  const MpcCounters c = runtime_->counters(end_time);
   nlohmann::json j;
   j["mpc_hz"] = preset_.rate_hz;
   j["horizon_s"] = preset_.gait.horizon;

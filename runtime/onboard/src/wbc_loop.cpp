@@ -68,11 +68,13 @@ void WbcLoop::writeDamping(std::int64_t state_seq) {
 }
 
 void WbcLoop::tick(const SensorFrame& frame, Nanos release, Nanos release_mono, bool fresh) {
-  const Nanos begin = monotonicNow();
   const double t = toSeconds(clock_->lockstep() ? frame.utime * 1000 : release);
   if (clock_->lockstep()) {
+    // Lockstep joins wait for other threads' work due at this sim time: not the tick's own cost.
     for (const Join& j : joins_) j.task->waitForReleasesUpTo(release - j.latency);
+    reference_->waitUntilReady(t);
   }
+  const Nanos begin = monotonicNow();
   if (on_tick) on_tick(clock_->now());
   const bool commanding = options_.stop_commands_after_s < 0 || t < options_.stop_commands_after_s;
   double max_qd = 0;
@@ -133,7 +135,7 @@ void WbcLoop::tick(const SensorFrame& frame, Nanos release, Nanos release_mono, 
   s.lateness_ms = static_cast<double>(begin - release_mono) * 1e-6;
   s.exec_ms = exec_ms;
   s.missed = (end - release_mono) > options_.period;
-  s.plan_age_ms = std::numeric_limits<double>::quiet_NaN();
+  s.plan_age_ms = reference_->planAgeMs(t);
   if (s.missed) ++stats_.deadline_misses;
   timing_.record(s);
   if (stats_.first_time_s < 0) stats_.first_time_s = t;

@@ -22,6 +22,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <functional>
+#include <limits>
 #include <mutex>
 #include <vector>
 
@@ -55,6 +56,13 @@ struct MpcRuntimeConfig {
   mpc::MpcConfig mpc;
 };
 
+struct MpcCycleRecord {
+  double t_next = 0.0;
+  bool accepted = false, late = false, goal_clamped = false;
+  double solve_ms = 0.0;
+  int iterations = 0;
+};
+
 struct MpcCounters {
   int64_t cycles = 0, accepted = 0, failed = 0, late = 0, fallbacks = 0, goal_clamped = 0;
   std::vector<double> solve_ms;   // per cycle, Ipopt wall time
@@ -79,8 +87,9 @@ class MpcRuntime {
 
   double period() const { return 1.0 / config_.rate_hz; }
   const MpcRuntimeConfig& config() const { return config_; }
-  // Read after the threads joined.
-  const MpcCounters& counters() const { return counters_; }
+  // Read after the threads joined: the cycles whose plans start at or before end_time (in
+  // lockstep the WBC waited for each of those, so the figures depend on sim time alone).
+  MpcCounters counters(double end_time) const;
 
  private:
   class Updates;
@@ -94,7 +103,7 @@ class MpcRuntime {
   TerrainFn terrain_;
   CycleFn on_cycle_;
   std::shared_ptr<const mpc::MpcPlan> current_;  // the newest accepted plan (MPC thread)
-  MpcCounters counters_;
+  std::vector<MpcCycleRecord> records_;
   int64_t k_ = 0;
   std::mutex done_mutex_;
   std::condition_variable done_cv_;
@@ -108,6 +117,10 @@ class PlanReferenceSource final : public ReferenceSource {
                       const wbc::StandMotion& stand_up, PlanBuffer<mpc::MpcPlan>* plans, StateHistory* history,
                       MpcRuntime* lockstep_barrier);
   void sample(double t, const wbc::WbcState& state, const wbc::FootArray& feet, wbc::WbcReference* ref) override;
+  void waitUntilReady(double t) override {
+    if (barrier_) barrier_->waitForPlansUpTo(t);
+  }
+  double planAgeMs(double t) const override { return plan_in_force_ ? 1000.0 * (t - plan_t0_) : std::numeric_limits<double>::quiet_NaN(); }
   int64_t holdEvents() const { return hold_events_; }
   // Planned vs executed, recorded every few ticks (preallocated; no allocation per tick).
   void setTrackingLog(class TrackingLog* log) { tracking_ = log; }
@@ -123,6 +136,7 @@ class PlanReferenceSource final : public ReferenceSource {
   wbc::StandReference stand_up_;
   wbc::StandReference hold_;
   bool holding_ = false, plan_in_force_ = false, had_plan_ = false;
+  double plan_t0_ = 0.0;
   int64_t hold_events_ = 0;
   class TrackingLog* tracking_ = nullptr;
 };

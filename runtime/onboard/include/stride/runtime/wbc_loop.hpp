@@ -16,6 +16,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -28,6 +29,11 @@ class ReferenceSource {
  public:
   virtual ~ReferenceSource() = default;
   virtual void sample(double t, const wbc::WbcState& state, const wbc::FootArray& feet, wbc::WbcReference* ref) = 0;
+  // Lockstep only, before the tick is timed: block until the reference for time t is decided
+  // (the MPC's plan due at t). Real time never calls it.
+  virtual void waitUntilReady(double /*t*/) {}
+  // Age (ms) of the plan the last sample() used, NaN without a plan.
+  virtual double planAgeMs(double /*t*/) const { return std::numeric_limits<double>::quiet_NaN(); }
 };
 
 class StandReferenceSource final : public ReferenceSource {

@@ -130,7 +130,7 @@ def main(d):
             ax[1].axhline(1e-2, ls=":", color="k", label="acceptable")
             ax[1].axhline(1e-4, ls="-", color="k", label="preferred")
             ax[1].legend()
-            fig.suptitle("refinement per MPC cycle (%d cycles, light to dark = later cycles; paper Fig. 6)" % len(cycles))
+            fig.suptitle("refinement per MPC cycle (%d cycles, dark to light = later cycles; paper Fig. 6)" % len(cycles))
             fig.tight_layout()
             p = os.path.join(d, "convergence.png")
             fig.savefig(p, dpi=90)

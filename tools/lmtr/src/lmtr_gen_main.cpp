@@ -51,14 +51,18 @@ int main(int argc, char** argv) {
   spec.meta_fields = lmtr_tools::expertMetaFields();
   spec.x_fields = lmtr::xFieldNames(o.kind);
   spec.tau_fields = lmtr::tauFieldNames();
-  char gen[512];
+  // The planner settings that shape the problem go into the fingerprint too: experts solved under
+  // another formulation are another dataset.
+  char gen[768];
   std::snprintf(gen, sizeof(gen),
                 "{\"tool\":\"stride_lmtr_gen\",\"kind\":\"%s\",\"seed\":%llu,\"tasks\":%lld,\"segments\":%d,"
                 "\"replan_period\":%g,\"gamma_lead\":%g,\"max_iterations\":%d,\"lateral_max\":%g,\"yaw_max_deg\":%g,"
-                "\"speed\":[%g,%g],\"horizon\":%g}",
+                "\"speed\":[%g,%g],\"horizon\":%g,\"planner\":{\"dt_base_poly\":%g,\"dt_dynamics\":%g,"
+                "\"dt_range_of_motion\":%g,\"duration_window\":%g,\"force_polys_per_stance\":%d}}",
                 spec.kind.c_str(), static_cast<unsigned long long>(o.seed), static_cast<long long>(shard.num_tasks),
                 o.segments, o.replan_period, o.gamma_lead, o.max_iterations, o.lateral_max, o.yaw_max_deg, o.speed_min,
-                o.speed_max, lmtr::kSegmentHorizon);
+                o.speed_max, lmtr::kSegmentHorizon, params.dt_base_poly, params.dt_dynamics, params.dt_range_of_motion,
+                params.duration_window, params.force_polys_per_stance);
   spec.generator_json = gen;
   const auto task = [&](std::int64_t index, std::vector<double>* records) {
     const lmtr_tools::ShTask sh = lmtr_tools::sampleShTask(o, index);

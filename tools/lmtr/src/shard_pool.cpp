@@ -2,6 +2,7 @@
 
 #include <spawn.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -20,6 +21,31 @@ namespace stride::lmtr_tools {
 namespace fs = std::filesystem;
 
 namespace {
+
+// The pool's children, for the signal handler: a SIGTERM/SIGINT to the pool (a scheduler
+// cancelling the job) ends the shards too. Fixed array: the handler may only touch plain data.
+constexpr int kMaxChildren = 256;
+volatile sig_atomic_t g_children[kMaxChildren];
+
+extern "C" void forwardSignal(int sig) {
+  for (int i = 0; i < kMaxChildren; ++i)
+    if (g_children[i] > 0) kill(static_cast<pid_t>(g_children[i]), SIGTERM);
+  signal(sig, SIG_DFL);
+  raise(sig);
+}
+
+void rememberChild(pid_t pid, bool add) {
+  for (int i = 0; i < kMaxChildren; ++i) {
+    if (add && g_children[i] == 0) {
+      g_children[i] = pid;
+      return;
+    }
+    if (!add && g_children[i] == pid) {
+      g_children[i] = 0;
+      return;
+    }
+  }
+}
 
 std::int64_t parseInt(const std::string& opt, const std::string& v) {
   try {
@@ -79,6 +105,9 @@ int runPool(const std::string& tool, const std::string& self, const std::vector<
   const std::string log_dir = (fs::path(o.out_dir) / "logs").string();
   fs::create_directories(log_dir);
   std::map<pid_t, int> running;  // pid -> shard
+  if (o.jobs > kMaxChildren) throw std::invalid_argument("--jobs above " + std::to_string(kMaxChildren));
+  signal(SIGTERM, forwardSignal);
+  signal(SIGINT, forwardSignal);
   std::vector<int> failed;
   int next = 0;
   const bool tty = isatty(fileno(stderr)) != 0;
@@ -133,6 +162,7 @@ int runPool(const std::string& tool, const std::string& self, const std::vector<
       posix_spawn_file_actions_destroy(&actions);
       if (rc != 0) throw std::runtime_error("cannot start '" + self + "' for shard " + std::to_string(i));
       running[pid] = i;
+      rememberChild(pid, true);
     }
     display(false);
     int status = 0;
@@ -140,6 +170,7 @@ int runPool(const std::string& tool, const std::string& self, const std::vector<
     if (pid > 0 && running.count(pid)) {
       const int shard = running[pid];
       running.erase(pid);
+      rememberChild(pid, false);
       if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) failed.push_back(shard);
       continue;
     }

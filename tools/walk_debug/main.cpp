@@ -5,7 +5,8 @@
 // the HAL and in-solver updates are left out.
 //
 // usage: stride_walk_debug --scenario FILE [--gait walk|trot] [--mpc-hz F] [--max-iter N]
-//                          [--duration S] [--print-every S] [--max-speed V]
+//                          [--duration S] [--print-every S] [--max-speed V] [--w-height W] [--w-attitude W]
+// Defaults are the runtime's trot settings.
 #include <stride/mpc/mpc_controller.hpp>
 #include <stride/planner/robot_model.hpp>
 #include <stride/wbc/controller_model.hpp>
@@ -16,7 +17,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
 #include <memory>
 
@@ -41,8 +41,8 @@ wbc::WbcState toState(const stride_lcm::robot_state_t& m) {
 
 int main(int argc, char** argv) {
   std::string path;
-  double rate = 10.0, duration = 6.0, print_every = 0.02, max_speed = 0.5;
-  int max_iter = 30;
+  double rate = 10.0, duration = 6.0, print_every = 0.02, max_speed = 0.25, w_height = 10.0, w_attitude = 10.0;
+  int max_iter = 50;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -58,6 +58,8 @@ int main(int argc, char** argv) {
     else if (a == "--duration") duration = std::stod(next());
     else if (a == "--print-every") print_every = std::stod(next());
     else if (a == "--max-speed") max_speed = std::stod(next());
+    else if (a == "--w-height") w_height = std::stod(next());
+    else if (a == "--w-attitude") w_attitude = std::stod(next());
     else {
       std::cerr << "stride_walk_debug: unknown option '" << a << "'\n";
       return 2;
@@ -82,8 +84,8 @@ int main(int argc, char** argv) {
   cfg.solver.max_iterations = max_iter;
   cfg.limits.max_distance = max_speed * cfg.gait.horizon;
   planner::PlannerParams params;
-  if (const char* w = std::getenv("STRIDE_W_HEIGHT")) params.w_base_height = std::atof(w);
-  if (const char* w = std::getenv("STRIDE_W_ATT")) params.w_base_attitude = std::atof(w);
+  params.w_base_height = w_height;
+  params.w_base_attitude = w_attitude;
   mpc::MpcController mpc(d, model, params, cfg, std::make_unique<mpc::RecedingHeuristic>());
   const auto goal = scenario::finalGoal(sc);
   const mpc::UserGoal user{goal ? goal->x : 0.0, goal ? goal->y : 0.0, goal ? goal->yaw_deg * M_PI / 180.0 : 0.0};

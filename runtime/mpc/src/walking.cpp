@@ -16,18 +16,9 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 template <typename T>
-nlohmann::json percentiles(std::vector<T> v) {
-  nlohmann::json j{{"p50", 0}, {"p99", 0}, {"max", 0}};
-  if (v.empty()) return j;
-  std::sort(v.begin(), v.end());
-  auto rank = [&](double q) {
-    const size_t k = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())));
-    return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
-  };
-  j["p50"] = rank(0.5);
-  j["p99"] = rank(0.99);
-  j["max"] = v.back();
-  return j;
+nlohmann::json percentiles(const std::vector<T>& v) {
+  const Summary3 s = summarize(v);
+  return {{"p50", s.p50}, {"p99", s.p99}, {"max", s.max}};
 }
 
 terrain::TerrainPtr terrainOf(const scenario::Scenario& s) {

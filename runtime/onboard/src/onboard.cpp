@@ -17,23 +17,9 @@ namespace stride::runtime {
 namespace {
 
 template <typename T>
-nlohmann::json percentiles(std::vector<T> v) {
-  nlohmann::json j;
-  if (v.empty()) {
-    j["p50"] = 0;
-    j["p99"] = 0;
-    j["max"] = 0;
-    return j;
-  }
-  std::sort(v.begin(), v.end());
-  auto rank = [&](double q) {
-    const size_t k = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())));
-    return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
-  };
-  j["p50"] = rank(0.5);
-  j["p99"] = rank(0.99);
-  j["max"] = v.back();
-  return j;
+nlohmann::json percentiles(const std::vector<T>& v) {
+  const Summary3 s = summarize(v);
+  return {{"p50", s.p50}, {"p99", s.p99}, {"max", s.max}};
 }
 
 std::string hex64(std::uint64_t v) {

@@ -54,6 +54,17 @@ struct Distribution {
   static Distribution of(std::vector<double> values);
 };
 
+// Nearest-rank p50 / p99 / max of a set of values (0 for an empty set), for run summaries.
+struct Summary3 {
+  double p50 = 0.0, p99 = 0.0, max = 0.0;
+};
+template <typename T>
+Summary3 summarize(const std::vector<T>& values) {
+  std::vector<double> v(values.begin(), values.end());
+  const Distribution d = Distribution::of(std::move(v));
+  return Summary3{d.p50, d.p99, d.max};
+}
+
 // Histogram with log2 bins in microseconds: bin 0 holds [0, 1) us, bin k holds [2^(k-1), 2^k) us.
 struct Log2Histogram {
   std::vector<int64_t> counts;

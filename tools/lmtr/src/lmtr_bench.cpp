@@ -41,7 +41,7 @@ const char* kUsage =
     "usage: stride_bench lmtr --model FILE [--kind flat|terrain] [--tasks N] [--cycles N] [--max-iter N]\n"
     "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
-    "                         [--no-c2] [--no-force-fit] [--force-ridge R] [--diagnose]";
+    "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose]";
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
@@ -156,12 +156,12 @@ BenchOptions parse(const std::vector<std::string>& args) {
       o.diagnose = true;
       continue;
     }
-    if (a == "--no-c2") {
-      o.guess.make_base_c2 = false;
+    if (a == "--c2" || a == "--no-c2") {
+      o.guess.make_base_c2 = a == "--c2";
       continue;
     }
-    if (a == "--no-force-fit") {
-      o.guess.fit_forces = false;
+    if (a == "--force-fit" || a == "--no-force-fit") {
+      o.guess.fit_forces = a == "--force-fit";
       continue;
     }
     if (i + 1 >= args.size()) throw std::invalid_argument("unknown option or missing value: '" + a + "'");

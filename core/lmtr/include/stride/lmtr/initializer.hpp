@@ -42,10 +42,14 @@ class HeuristicInitializer final : public TrajectoryInitializer {
   std::vector<double> guess(const planner::TrajectoryProblem& problem) override;
 };
 
-// Post-processing of a decoded guess (see guess()).
+// Post-processing of a decoded guess (see guess()). Both are off by default: on held-out flat
+// tasks (stride_lmtr_bench, 10 tasks x 3 cycles, 60 iterations) the raw decoded guess reached
+// the acceptable infeasibility sooner than with them (41 vs 49 iterations with both on); they
+// lower the guess's own violation (acceleration jumps, dynamics residuals) but move it off the
+// expert manifold the decoder learned.
 struct LmtrGuessOptions {
-  bool make_base_c2 = true;
-  bool fit_forces = true;
+  bool make_base_c2 = false;
+  bool fit_forces = false;
   double force_ridge = 1e-3;  // relative to the largest diagonal of J J^T
 };
 
@@ -62,8 +66,8 @@ class LmtrInitializer final : public TrajectoryInitializer {
   // segment layout cannot describe (horizon other than 1.2 s).
   planner::Task prepare(const InitializerInput& input) override;
   // The decoded tau in this problem's variables, its first base node and first footholds set to
-  // the task's initial state, the base made C2 (makeBaseC2), the forces fitted to the dynamics
-  // (fitForcesToDynamics), everything clipped into the bounds.
+  // the task's initial state, optionally the base made C2 (makeBaseC2) and the forces fitted to
+  // the dynamics (fitForcesToDynamics), everything clipped into the bounds.
   std::vector<double> guess(const planner::TrajectoryProblem& problem) override;
 
   // What the last prepare() computed.

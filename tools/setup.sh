@@ -14,7 +14,7 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libyaml-cpp-dev nlohmann-json3-dev libcereal-dev libsimde-dev
   libjchart2d-java default-jdk-headless
-  python3-matplotlib python3-numpy python3-yaml
+  python3-matplotlib python3-numpy python3-yaml python3-torch
   iproute2 util-linux xvfb imagemagick
 )
 

@@ -9,9 +9,9 @@ mkdir -p "$work"
 gen="$build/bin/stride_lmtr_gen"
 train="/usr/bin/python3 $root/tools/lmtr/train_cvae.py"
 
-"$gen" --kind flat --out "$work/flat_s1" --tasks 400 --of 16 --jobs 2 --seed 1
-$train --dataset "$work/flat_s1" --out "$root/models/lmtr_flat_v1.lmtr" \
-  --epochs 400 --hidden 256,256 --batch 128 --lr 1e-3 --beta 0.05 --eval-every 50 --quiet
+"$gen" --kind flat --out "$work/flat_s3" --tasks 200 --of 8 --jobs 2 --seed 3
+$train --dataset "$work/flat_s3" --out "$root/models/lmtr_flat_v1.lmtr" \
+  --epochs 300 --hidden 256,256 --batch 64 --lr 1e-3 --beta 0.2 --eval-every 50 --threads 2 --quiet
 
 "$gen" --kind terrain --out "$work/terrain_s1" --tasks 30 --segments 3 --of 6 --jobs 2 --seed 1
 $train --dataset "$work/terrain_s1" --out "$root/models/lmtr_terrain_v1.lmtr" \

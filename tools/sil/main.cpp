@@ -391,6 +391,17 @@ int main(int argc, char** argv) {
     inject_thread.join();
   }
   if (have_logger) {
+    // lcm-logger may still be draining its socket: stop it only once the log has stopped growing
+    // (200 ms without change, at most 10 s), so the log holds the whole run on a loaded machine.
+    std::uintmax_t last_size = 0;
+    int still = 0;
+    for (int i = 0; i < 200 && still < 4; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      std::error_code ec;
+      const std::uintmax_t size = std::filesystem::file_size(args.log, ec);
+      still = (!ec && size == last_size) ? still + 1 : 0;
+      last_size = ec ? 0 : size;
+    }
     kill(logger.pid, SIGINT);
     waitpid(logger.pid, &logger.status, 0);
   }

@@ -10,9 +10,15 @@ namespace stride::runtime {
 
 StateHistory::StateHistory(size_t capacity) : ring_(std::max<size_t>(capacity, 16)) {}
 
-void StateHistory::push(const wbc::WbcState& s) {
+void StateHistory::push(const wbc::WbcState& s, bool may_block) {
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::unique_lock<std::mutex> lock(mutex_, std::defer_lock);
+    if (may_block) {
+      lock.lock();
+    } else if (!lock.try_lock()) {
+      skipped_.fetch_add(1);
+      return;
+    }
     ring_[head_] = s;
     head_ = (head_ + 1) % ring_.size();
     count_ = std::min(count_ + 1, ring_.size());
@@ -200,7 +206,7 @@ void PlanReferenceSource::sample(double t, const wbc::WbcState& state, const wbc
 
 void PlanReferenceSource::sampleReference(double t, const wbc::WbcState& state, const wbc::FootArray& feet,
                                           wbc::WbcReference* ref) {
-  history_->push(state);
+  history_->push(state, /*may_block=*/barrier_ != nullptr);  // real time: never wait on the WBC thread
   if (barrier_) barrier_->waitForPlansUpTo(t);  // normally done already in waitUntilReady()
   const mpc::MpcPlan* p = plans_->active(t);
   if (p && p->covers(t)) {

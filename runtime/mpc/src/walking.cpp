@@ -201,6 +201,7 @@ nlohmann::json WalkingStack::summary() const {
   j["solve_ms"] = percentiles(c.solve_ms);
   j["iterations"] = percentiles(c.iterations);
   j["hold_events"] = reference_->holdEvents();
+  j["state_history_skipped"] = history_.skipped();
   j["goals_received"] = goals_received_;
   j["goals_rejected"] = goals_rejected_;
   j["terrain"] = terrain_->describe();

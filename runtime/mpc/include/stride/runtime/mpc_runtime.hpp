@@ -31,8 +31,10 @@ namespace stride::runtime {
 class StateHistory {
  public:
   explicit StateHistory(size_t capacity = 4096);
-  // WBC thread: one call per tick, times increasing. No allocation.
-  void push(const wbc::WbcState& state);
+  // WBC thread: one call per tick, times increasing. No allocation. may_block = false (real
+  // time) never waits for the lock: if a reader holds it, this tick is not recorded (counted).
+  void push(const wbc::WbcState& state, bool may_block = true);
+  int64_t skipped() const { return skipped_.load(); }
   // Newest state with time <= t (false if none). Any thread.
   bool at(double t, wbc::WbcState* out) const;
   bool latest(wbc::WbcState* out) const;
@@ -47,6 +49,7 @@ class StateHistory {
   size_t head_ = 0, count_ = 0;
   double newest_ = -1e300;
   bool stopped_ = false;
+  std::atomic<int64_t> skipped_{0};
 };
 
 struct MpcRuntimeConfig {

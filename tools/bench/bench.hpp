@@ -6,6 +6,7 @@ namespace stride::bench {
 
 int runPlanner(int argc, char** argv);
 int runPerception(int argc, char** argv);
+int runLmtr(int argc, char** argv);
 int runWbc(int argc, char** argv);
 
 struct Subcommand {

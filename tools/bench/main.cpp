@@ -10,6 +10,8 @@ namespace {
 const stride::bench::Subcommand kSubcommands[] = {
     {"planner", "trajectory optimizer on the benchmark tasks (tools/bench/cases)", stride::bench::runPlanner},
     {"perception", "perception update per 6 Hz cycle on simulated depth of a stepping course", stride::bench::runPerception},
+    {"lmtr", "LMTR decoder time and the paper's Fig. 7 (LMTR against the heuristic per refinement iteration)",
+     stride::bench::runLmtr},
     {"wbc", "whole-body controller QP build and solve per tick on recorded states", stride::bench::runWbc},
 };
 

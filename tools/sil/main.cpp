@@ -43,7 +43,7 @@ namespace {
 
 const char* kUsage =
     "usage: stride_sil --scenario FILE [options]\n"
-    "  --gait stand|walk|trot|lmtr   overrides the scenario's gait (lmtr: not wired into the runtime yet)\n"
+    "  --gait stand|walk|trot|lmtr   overrides the scenario's gait (lmtr: the learned initializer)\n"
     "  --mpc-hz F                    MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
     "  --max-iter N                  Ipopt iterations per MPC cycle (default: walk 30, trot 10)\n"
     "  --frames DIR                  the simulator renders PNG frames into DIR (every 0.5 s of sim time)\n"
@@ -285,10 +285,6 @@ int main(int argc, char** argv) {
     } catch (const std::exception& e) {
       usageError(std::string("--gait: ") + e.what());
     }
-  }
-  if (gait == stride::scenario::Gait::Lmtr) {
-    std::cerr << "stride_sil: gait 'lmtr' is not wired into the runtime yet (walk and trot run)\n";
-    return 5;
   }
   const bool walking = gait != stride::scenario::Gait::Stand;
   const double duration = args.duration ? *args.duration : sc.duration_s;

@@ -1,5 +1,6 @@
 #include "stride/runtime/walking.hpp"
 
+#include <stride/lmtr/mpc_adapter.hpp>
 #include <stride/planner/robot_model.hpp>
 #include <stride_lcm/channels.hpp>
 #include <stride_lcm/goal_t.hpp>
@@ -8,6 +9,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 
 namespace stride::runtime {
@@ -35,33 +38,6 @@ terrain::TerrainPtr terrainOf(const scenario::Scenario& s) {
 }
 }  // namespace
 
-GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
-  GaitPreset p;
-  if (gait == scenario::Gait::Walk) {
-    // One foot at a time: duty 0.75 over a cycle that fits a stance-swing-stance in 3 s.
-    p.rate_hz = 1.0;
-    p.gait.horizon = 3.0;
-    p.gait.timing.duty_factor = 0.75;
-    p.gait.timing.cycle_factor = 0.6;  // cycle = 1.2 s, swing 0.3 s
-    p.gait.timing.offsets = {0.05, 0.25, 0.15, 0.35};  // LF, RF, LH, RH lift-offs spread over a cycle
-    p.max_speed_mps = 0.25;
-    p.max_iterations = 30;
-  } else {
-    // Trot: diagonal pairs (LF+RH, RF+LH) half a cycle apart, 0.3 s swings.
-    p.rate_hz = 10.0;
-    p.gait.horizon = 1.2;
-    p.gait.timing.duty_factor = 0.5;
-    p.gait.timing.cycle_factor = 0.5;  // cycle 0.6 s
-    p.gait.timing.offsets = {0.02, 0.27, 0.27, 0.02};
-    // Measured with stride_walk_debug on flat_goal_3m: 0.25 m/s and 50 iterations reach the 3 m
-    // goal without a fall (0.35 m/s fell at 6.5 s; 30 iterations fail too many cycles).
-    p.max_speed_mps = 0.25;
-    p.max_iterations = 50;
-  }
-  if (rate_hz > 0.0) p.rate_hz = rate_hz;
-  return p;
-}
-
 WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDescription& robot, RuntimeClock* clock)
     : options_(options),
       robot_(robot),
@@ -70,8 +46,6 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
       model_(planner::makePlannerModel(robot)),
       terrain_(terrainOf(options.scenario)) {
   if (options_.scenario.gait == scenario::Gait::Stand) throw std::invalid_argument("WalkingStack: gait 'stand' plans nothing");
-  if (options_.scenario.gait == scenario::Gait::Lmtr)
-    throw std::invalid_argument("gait 'lmtr': the LMTR initializer is not wired into the runtime yet");
   // Regularize base height and attitude: without it plans sag the base by 10 cm and bend the
   // knees into the 80 N m torque limit (measured with stride_walk_debug).
   params_.w_base_height = 10.0;
@@ -81,7 +55,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   cfg.limits.max_distance = preset_.max_speed_mps * preset_.gait.horizon;
   cfg.solver.max_iterations = options_.max_iterations > 0 ? options_.max_iterations : preset_.max_iterations;
   cfg.solver.max_wall_time_s = 0.0;  // lockstep: iteration caps only (determinism)
-  controller_ = std::make_unique<mpc::MpcController>(robot_, model_, params_, cfg, std::make_unique<mpc::RecedingHeuristic>());
+  controller_ = std::make_unique<mpc::MpcController>(robot_, model_, params_, cfg, makeInitializer());
   MpcRuntimeConfig rc;
   rc.rate_hz = preset_.rate_hz;
   rc.start_s = options_.start_s;
@@ -109,6 +83,22 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
 }
 
 WalkingStack::~WalkingStack() { stop(); }
+
+std::unique_ptr<mpc::CycleInitializer> WalkingStack::makeInitializer() const {
+  if (options_.scenario.gait != scenario::Gait::Lmtr) return std::make_unique<mpc::RecedingHeuristic>();
+  const bool terrain = !options_.scenario.boxes.empty();
+  const std::string path = !options_.lmtr_model.empty() ? options_.lmtr_model
+                           : terrain                    ? defaultLmtrModelPath(true)
+                                                        : defaultLmtrModelPath(false);
+  // fromFile throws with the path and the reason (missing, wrong version, wrong dimensions).
+  return std::make_unique<lmtr::LmtrCycleInitializer>(
+      lmtr::LmtrInitializer::fromFile(path, terrain ? lmtr::TaskKind::kTerrain : lmtr::TaskKind::kFlat));
+}
+
+std::string defaultLmtrModelPath(bool terrain) {
+  if (const char* env = std::getenv(terrain ? "STRIDE_LMTR_TERRAIN_MODEL" : "STRIDE_LMTR_MODEL")) return env;
+  return std::string(STRIDE_MODELS_DIR) + (terrain ? "/lmtr_terrain_v1.lmtr" : "/lmtr_flat_v1.lmtr");
+}
 
 mpc::UserGoal WalkingStack::goalAt(double t) {
   {
@@ -154,6 +144,11 @@ void WalkingStack::lcmLoop() {
 }
 
 void WalkingStack::onCycle(const mpc::CycleReport& r, const mpc::MpcPlan* plan) {
+  // The first rejections tell why a run goes wrong; later ones are counted in the summary.
+  if (!plan && reasons_printed_ < 5) {
+    ++reasons_printed_;
+    std::fprintf(stderr, "stride_onboard: MPC cycle %lld rejected: %s\n", static_cast<long long>(r.cycle), r.reason.c_str());
+  }
   const int64_t utime = static_cast<int64_t>(std::llround(r.t_next * 1e6));
   const auto stats = toSolverStatsMessage(r, controller_->initializer().name(), utime, telemetry_seq_);
   lcm_->publish(stride_lcm::channels::kSolverStats, &stats);

@@ -18,10 +18,11 @@ namespace {
 
 const char* kUsage =
     "usage: stride_onboard --scenario FILE [options]\n"
-    "  --gait stand|walk|trot|lmtr  overrides the scenario's gait (lmtr: not wired into the runtime yet)\n"
+    "  --gait stand|walk|trot|lmtr  overrides the scenario's gait (lmtr: the learned initializer)\n"
     "  --mpc-hz F                   MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
     "  --max-iter N                 Ipopt iterations per MPC cycle (default: walk 30, trot 10)\n"
     "  --tracking-csv PATH          write planned vs executed base and feet (walk, trot)\n"
+    "  --lmtr-model PATH            gait lmtr: the model file (default models/lmtr_{flat,terrain}_v1.lmtr)\n"
     "  --solver-csv PATH            write cost and inf_pr per iteration per MPC cycle (walk, trot)\n"
     "  --mode lockstep|realtime     lockstep (default): one tick per state, sim time as the clock\n"
     "  --duration S                 runtime seconds to run (default: the scenario's duration_s;\n"
@@ -52,7 +53,7 @@ int main(int argc, char** argv) {
   using namespace stride::runtime;
   OnboardConfig cfg;
   cfg.lcm_url = kDefaultLcmUrl;
-  std::string gait, tracking_csv, solver_csv;
+  std::string gait, tracking_csv, solver_csv, lmtr_model;
   double mpc_hz = 0.0;
   int max_iter = 0;
   for (int i = 1; i < argc; ++i) {
@@ -84,6 +85,7 @@ int main(int argc, char** argv) {
     else if (opt == "--max-iter") max_iter = static_cast<int>(number(opt, value(), 1, 10000));
     else if (opt == "--tracking-csv") tracking_csv = value();
     else if (opt == "--solver-csv") solver_csv = value();
+    else if (opt == "--lmtr-model") lmtr_model = value();
     else usageError("unknown option '" + opt + "'");
   }
   if (cfg.scenario_path.empty()) usageError("--scenario FILE is required");
@@ -108,6 +110,7 @@ int main(int argc, char** argv) {
         o.max_iterations = max_iter;
         o.tracking_csv = tracking_csv;
         o.solver_csv = solver_csv;
+        o.lmtr_model = lmtr_model;
         return std::unique_ptr<OnboardExtension>(std::make_unique<WalkingStack>(o, robot, clock));
       };
 #else

@@ -35,6 +35,9 @@ struct GaitPreset {
 // target here 10 Hz). The rate passed overrides the preset's (<= 0 keeps it).
 GaitPreset gaitPreset(scenario::Gait gait, double rate_hz);
 
+// The shipped LMTR models (models/*.lmtr); $STRIDE_LMTR_MODEL / $STRIDE_LMTR_TERRAIN_MODEL override.
+std::string defaultLmtrModelPath(bool terrain);
+
 struct WalkingOptions {
   scenario::Scenario scenario;
   bool lockstep = true;
@@ -44,6 +47,7 @@ struct WalkingOptions {
   int max_iterations = 0;        // <= 0: the preset's
   std::string tracking_csv;      // planned vs executed log, written at stop() when set
   std::string solver_csv;        // cost and inf_pr per iteration per cycle, written at stop() when set
+  std::string lmtr_model;        // gait lmtr: model file; empty: defaultLmtrModelPath()
   int mpc_rt_priority = 60;
   int mpc_cpu = -1;
 };
@@ -60,6 +64,7 @@ class WalkingStack final : public OnboardExtension {
   nlohmann::json summary() const;
 
  private:
+  std::unique_ptr<mpc::CycleInitializer> makeInitializer() const;
   void onCycle(const mpc::CycleReport& report, const mpc::MpcPlan* plan);
   mpc::UserGoal goalAt(double t);
   void lcmLoop();
@@ -85,6 +90,7 @@ class WalkingStack final : public OnboardExtension {
   mpc::UserGoal lcm_goal_;
   int64_t goals_received_ = 0, goals_rejected_ = 0;
   int64_t telemetry_seq_ = 0;
+  int reasons_printed_ = 0;
   std::vector<std::array<double, 4>> solver_rows_;  // cycle, iteration, cost, inf_pr
   std::unique_ptr<TrackingLog> tracking_;
   bool stopped_ = false;

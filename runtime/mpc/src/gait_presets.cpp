@@ -1,0 +1,40 @@
+// Gait presets of the walking stack (rates, horizons, contact timing, goal speed, iteration caps).
+#include "stride/runtime/walking.hpp"
+
+namespace stride::runtime {
+
+GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
+  GaitPreset p;
+  if (gait == scenario::Gait::Walk) {
+    // One foot at a time: duty 0.75 over a cycle that fits a stance-swing-stance in 3 s.
+    p.rate_hz = 1.0;
+    p.gait.horizon = 3.0;
+    p.gait.timing.duty_factor = 0.75;
+    p.gait.timing.cycle_factor = 0.6;  // cycle = 1.2 s, swing 0.3 s
+    p.gait.timing.offsets = {0.05, 0.25, 0.15, 0.35};  // LF, RF, LH, RH lift-offs spread over a cycle
+    p.max_speed_mps = 0.25;
+    p.max_iterations = 30;
+  } else {
+    // Trot: diagonal pairs (LF+RH, RF+LH) half a cycle apart, 0.3 s swings.
+    p.rate_hz = 10.0;
+    p.gait.horizon = 1.2;
+    p.gait.timing.duty_factor = 0.5;
+    p.gait.timing.cycle_factor = 0.5;  // cycle 0.6 s
+    p.gait.timing.offsets = {0.02, 0.27, 0.27, 0.02};
+    // Measured with stride_walk_debug on flat_goal_3m: 0.25 m/s and 50 iterations reach the 3 m
+    // goal without a fall (0.35 m/s fell at 6.5 s; 30 iterations fail too many cycles).
+    p.max_speed_mps = 0.25;
+    p.max_iterations = 50;
+  }
+  if (gait == scenario::Gait::Lmtr) {
+    // LMTR (paper Sec. IV-B.b): the trot's 1.2 s segment layout (the model's tau), faster goals
+    // and few refinement iterations because the decoded guess is near-optimal.
+    p.rate_hz = 5.0;
+    p.max_speed_mps = 0.7;
+    p.max_iterations = 10;
+  }
+  if (rate_hz > 0.0) p.rate_hz = rate_hz;
+  return p;
+}
+
+}  // namespace stride::runtime

@@ -73,6 +73,10 @@ struct Args {
   bool stop_on_fall = false;
   bool depth = true;
   std::string save_xml;
+  // Broken on purpose, for stride_hal_check's negative tests: never on a robot.
+  bool debug_disable_watchdog = false;
+  bool debug_freeze_seq = false;
+  bool debug_accept_any_command = false;
 };
 
 const char* kUsage =
@@ -97,7 +101,11 @@ const char* kUsage =
     "  --camera AZ,EL,DIST         tracking camera azimuth and elevation (deg), distance (m); default 135,-18,2.2\n"
     "  --stop-on-fall              end the run when the robot falls\n"
     "  --no-depth                  do not publish the 6 Hz depth frames (STRIDE_DEPTH_FRONT/REAR)\n"
-    "  --save-xml PATH             write the scene's MJCF (robot + terrain) there, e.g. for MuJoCo's viewer\n";
+    "  --save-xml PATH             write the scene's MJCF (robot + terrain) there, e.g. for MuJoCo's viewer\n"
+    "Debug switches that break the HAL contract on purpose (stride_hal_check must then fail):\n"
+    "  --debug-disable-watchdog    keep applying the last command when commands stop (no damping)\n"
+    "  --debug-freeze-seq          publish every state with seq 0\n"
+    "  --debug-accept-any-command  skip the value checks (NaN, gains, limits) of commands\n";
 
 [[noreturn]] void usageError(const std::string& msg) {
   std::cerr << "stride_sim: " << msg << "\n" << kUsage;
@@ -182,6 +190,12 @@ Args parseArgs(int argc, char** argv) {
       a.depth = false;
     } else if (opt == "--save-xml") {
       a.save_xml = value();
+    } else if (opt == "--debug-disable-watchdog") {
+      a.debug_disable_watchdog = true;
+    } else if (opt == "--debug-freeze-seq") {
+      a.debug_freeze_seq = true;
+    } else if (opt == "--debug-accept-any-command") {
+      a.debug_accept_any_command = true;
     } else {
       usageError("unknown option '" + opt + "'");
     }
@@ -416,6 +430,9 @@ int main(int argc, char** argv) {
     options.noise = args.noise;
     options.seed = args.seed;
     options.damping_kd = args.damping_kd;
+    options.debug_skip_value_checks = args.debug_accept_any_command;
+    if (args.debug_disable_watchdog || args.debug_freeze_seq || args.debug_accept_any_command)
+      std::cerr << "stride_sim: WARNING: a --debug-* switch breaks the HAL contract on purpose\n";
     Simulator sim(description, scenario, options);
     if (!args.save_xml.empty()) {
       std::ofstream xml(args.save_xml);
@@ -464,7 +481,13 @@ int main(int argc, char** argv) {
     // Depth of tick n goes out before state n: a runtime that fuses on state time has it in time.
     auto publishState = [&]() {
       if (depth) depth->publishIfDue();
-      lcm.publish(stride_lcm::channels::kState, &sim.state());
+      if (args.debug_freeze_seq) {
+        stride_lcm::robot_state_t frozen = sim.state();
+        frozen.seq = 0;
+        lcm.publish(stride_lcm::channels::kState, &frozen);
+      } else {
+        lcm.publish(stride_lcm::channels::kState, &sim.state());
+      }
       trajectory.add(sim.state());
       renderIfDue();
     };
@@ -498,7 +521,7 @@ int main(int argc, char** argv) {
         if (!inbox.accepted_now) {
           if (wallLimitHit()) { stop_reason = "max_wall"; break; }
           ++watchdog_trips;
-          sim.holdDamping();
+          if (!args.debug_disable_watchdog) sim.holdDamping();
         }
         tripped = !inbox.accepted_now;
         if (sim.dampingHeld()) ++damping_ticks;
@@ -525,7 +548,7 @@ int main(int argc, char** argv) {
         const bool fresh = inbox.accepted > 0 && now - inbox.last_accept_wall <= watchdog;
         if (!fresh) {
           if (had_fresh) ++watchdog_trips;
-          sim.holdDamping();
+          if (!args.debug_disable_watchdog || inbox.accepted == 0) sim.holdDamping();
         }
         had_fresh = fresh;
         if (sim.dampingHeld()) ++damping_ticks;
@@ -548,7 +571,8 @@ int main(int argc, char** argv) {
     stride::sim::rollPitchYaw(st.base_quat, &roll, &pitch, &yaw);
     std::int64_t rejected_total = 0;
     nlohmann::json by_reason = nlohmann::json::object();
-    for (const char* r : {"wrong_state_seq", "out_of_order", "non_finite", "bad_mode", "bad_gain"}) {
+    for (const char* r : {"wrong_state_seq", "out_of_order", "non_finite", "bad_mode", "bad_gain", "out_of_limits",
+                          "seq_jump"}) {
       const auto it = inbox.rejected.find(r);
       const std::int64_t n = it == inbox.rejected.end() ? 0 : it->second;
       by_reason[r] = n;

@@ -51,6 +51,8 @@ const char* verdictName(CommandVerdict v) {
     case CommandVerdict::NonFinite: return "non_finite";
     case CommandVerdict::BadMode: return "bad_mode";
     case CommandVerdict::BadGain: return "bad_gain";
+    case CommandVerdict::OutOfLimits: return "out_of_limits";
+    case CommandVerdict::SeqJump: return "seq_jump";
   }
   return "?";
 }
@@ -130,11 +132,23 @@ CommandVerdict Simulator::validate(const stride_lcm::joint_command_t& c, std::in
                                    std::int64_t max_state_seq) const {
   if (c.state_seq < min_state_seq || c.state_seq > max_state_seq) return CommandVerdict::WrongStateSeq;
   if (has_cmd_seq_ && c.seq <= last_cmd_seq_) return CommandVerdict::OutOfOrder;
+  if (options_.debug_skip_value_checks) return CommandVerdict::Accepted;
   if (c.mode != stride_lcm::joint_command_t::MODE_DAMPING && c.mode != stride_lcm::joint_command_t::MODE_TORQUE_PD)
     return CommandVerdict::BadMode;
   if (!allFinite(c.tau_ff) || !allFinite(c.q_des) || !allFinite(c.qd_des) || !allFinite(c.kp) || !allFinite(c.kd))
     return CommandVerdict::NonFinite;
   if (!allNonNegative(c.kp) || !allNonNegative(c.kd)) return CommandVerdict::BadGain;
+  for (int i = 0; i < robot::kNumJoints; ++i) {
+    const robot::JointLimits& lim =
+        description_.leg(i / robot::kJointsPerLeg).limits[static_cast<size_t>(i % robot::kJointsPerLeg)];
+    if (std::abs(c.tau_ff[i]) > options_.torque_limit || c.kp[i] > options_.max_kp || c.kd[i] > options_.max_kd ||
+        std::abs(c.qd_des[i]) > options_.qd_max)
+      return CommandVerdict::OutOfLimits;
+    if (c.kp[i] > 0.0 && (c.q_des[i] < lim.lower - options_.q_margin || c.q_des[i] > lim.upper + options_.q_margin))
+      return CommandVerdict::OutOfLimits;
+  }
+  // Last, so a command that is bad in its values is counted for them.
+  if (has_cmd_seq_ && c.seq > last_cmd_seq_ + options_.max_seq_jump) return CommandVerdict::SeqJump;
   return CommandVerdict::Accepted;
 }
 

@@ -32,9 +32,21 @@ struct SimOptions {
   // collision detection: MuJoCo 2.2's broadphase costs about 0.4 us per colliding geom and
   // substep, which made a 660-box stepping course run 12x slower. The robot reaches < 1.1 m.
   double terrain_activation_radius = 1.5;   // m
+  // Command limits (out_of_limits): |tau_ff| above the torque limit, gains above these, q_des
+  // farther than q_margin outside the URDF's joint range (where kp > 0), |qd_des| above qd_max.
+  double max_kp = 1000.0;                   // N m / rad
+  double max_kd = 100.0;                    // N m s / rad
+  double q_margin = 0.1;                    // rad
+  double qd_max = 100.0;                    // rad/s
+  // A command seq more than this above the last accepted one is rejected (seq_jump): one bad
+  // or forged message with a huge seq would otherwise lock out the real stream for good.
+  std::int64_t max_seq_jump = 24000;        // one minute of 400 Hz commands
+  // Debug only (stride_hal_check's negative tests): accept commands whatever their values
+  // (state_seq and seq checks stay).
+  bool debug_skip_value_checks = false;
 };
 
-enum class CommandVerdict { Accepted, WrongStateSeq, OutOfOrder, NonFinite, BadMode, BadGain };
+enum class CommandVerdict { Accepted, WrongStateSeq, OutOfOrder, NonFinite, BadMode, BadGain, OutOfLimits, SeqJump };
 const char* verdictName(CommandVerdict v);
 
 struct FallStatus {

@@ -17,8 +17,9 @@ stride_add_gtest(test_simulator LABEL unit
   SOURCES test_simulator.cpp
   LIBS stride_sim_core mujoco::mujoco)
 
-# The robot side of the HAL through the LCM contract alone (stride_sim, or STRIDE_HAL_PEER).
+# The robot side of the HAL through the LCM contract alone: stride_hal_check against stride_sim
+# (lockstep, real time, and broken on purpose by --debug-* switches).
 stride_add_gtest(test_hal_conformance LABEL sil TIMEOUT 120
   SOURCES test_hal_conformance.cpp
-  LIBS stride_robot stride_lcm_types)
-add_dependencies(test_hal_conformance stride_sim)
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_hal_conformance stride_sim stride_hal_check)

@@ -130,16 +130,53 @@ TEST(Simulator, ValidationReasons) {
   EXPECT_EQ(sim.validate(holdNominal(5, 0), 0, 0), CommandVerdict::OutOfOrder);
   EXPECT_EQ(sim.validate(holdNominal(4, 0), 0, 0), CommandVerdict::OutOfOrder);
   EXPECT_EQ(sim.validate(holdNominal(6, 0), 0, 0), CommandVerdict::Accepted);
+  // Limits: feed-forward above the torque limit, gains above the caps, a PD target outside the
+  // joint range (HAA of LF: [-0.72, 0.49] rad, 0.1 rad margin), a huge target velocity.
+  c = holdNominal(6, 0);
+  c.tau_ff[7] = -80.5;
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::OutOfLimits);
+  c = holdNominal(6, 0);
+  c.kp[1] = 1500;
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::OutOfLimits);
+  c = holdNominal(6, 0);
+  c.kd[4] = 150;
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::OutOfLimits);
+  c = holdNominal(6, 0);
+  c.q_des[0] = 0.65;
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::OutOfLimits);
+  c.kp[0] = 0;  // without position gain the target is not used
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::Accepted);
+  c = holdNominal(6, 0);
+  c.qd_des[5] = 1e3;
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::OutOfLimits);
+  c = holdNominal(6, 0);
+  c.tau_ff[7] = -80.0;  // at the limit is fine
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::Accepted);
+  // A seq far above the last accepted one (a forged or corrupted message) would lock out the
+  // real stream: rejected.
+  EXPECT_EQ(sim.validate(holdNominal(5 + 24000, 0), 0, 0), CommandVerdict::Accepted);
+  EXPECT_EQ(sim.validate(holdNominal(5 + 24001, 0), 0, 0), CommandVerdict::SeqJump);
+  // The debug switch of stride_hal_check's negative tests lets bad values through.
+  SimOptions broken;
+  broken.debug_skip_value_checks = true;
+  Simulator lax(description(), sc, broken);
+  c = holdNominal(6, 0);
+  c.q_des[2] = NAN;
+  EXPECT_EQ(lax.validate(c, 0, 0), CommandVerdict::Accepted);
+  EXPECT_EQ(sim.validate(c, 0, 0), CommandVerdict::NonFinite);
 }
 
 TEST(Simulator, TorquesAreClampedAndDampingModeIgnoresTargets) {
   const auto sc = parseScenario(kFlat);
   Simulator sim(description(), sc, SimOptions{});
+  // Each term within its limit, the sum beyond: tau = 70 + 100 * 0.5 = 120 N m -> clamped to 80.
   auto c = holdNominal(1, 0);
   for (int i = 0; i < kNumJoints; ++i) {
-    c.kp[i] = 0;
+    const double sign = i % 2 ? -1 : 1;
+    c.kp[i] = 100;
     c.kd[i] = 0;
-    c.tau_ff[i] = (i % 2 ? -1 : 1) * 500.0;
+    c.tau_ff[i] = sign * 70.0;
+    c.q_des[i] = description().nominalJoints()[i] + sign * 0.5;
   }
   ASSERT_EQ(sim.accept(c, 0, 0), CommandVerdict::Accepted);
   sim.tick();

@@ -43,6 +43,10 @@ int main(int argc, char** argv) {
   std::string path;
   double rate = 10.0, duration = 6.0, print_every = 0.02, max_speed = 0.25, w_height = 10.0, w_attitude = 10.0;
   int max_iter = 50;
+  bool exact = false, objective_only = false;
+  double accept = 5e-2, warm_mu = 0.0;
+  bool reuse_duals = false;
+  std::vector<std::pair<std::string, std::string>> ipopt;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -60,6 +64,20 @@ int main(int argc, char** argv) {
     else if (a == "--max-speed") max_speed = std::stod(next());
     else if (a == "--w-height") w_height = std::stod(next());
     else if (a == "--w-attitude") w_attitude = std::stod(next());
+    else if (a == "--exact-hessian") exact = true;
+    else if (a == "--reuse-duals") reuse_duals = true;
+    else if (a == "--warm-mu") warm_mu = std::stod(next());
+    else if (a == "--accept") accept = std::stod(next());
+    else if (a == "--objective-hessian") exact = objective_only = true;
+    else if (a == "--ipopt") {
+      const std::string kv = next();
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos) {
+        std::cerr << "--ipopt needs name=value\n";
+        return 2;
+      }
+      ipopt.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+    }
     else {
       std::cerr << "stride_walk_debug: unknown option '" << a << "'\n";
       return 2;
@@ -82,6 +100,15 @@ int main(int argc, char** argv) {
   const planner::PlannerModel model = planner::makePlannerModel(d);
   mpc::MpcConfig cfg;
   cfg.solver.max_iterations = max_iter;
+  cfg.solver.exact_hessian = exact;
+  cfg.accept_max_violation = accept;
+  cfg.reuse_duals = reuse_duals;
+  if (warm_mu > 0.0) {
+    cfg.solver.warm_start = true;
+    cfg.solver.warm_start_mu = warm_mu;
+  }
+  cfg.solver.objective_only_hessian = objective_only;
+  cfg.solver.ipopt_options = ipopt;
   cfg.limits.max_distance = max_speed * cfg.gait.horizon;
   planner::PlannerParams params;
   params.w_base_height = w_height;
@@ -109,8 +136,9 @@ int main(int argc, char** argv) {
       const mpc::Measurement meas = mpc::measure(s, d, model);
       mpc::CycleReport rep;
       auto plan = mpc.cycle(k++, t + T, meas, nullptr, user, flat, active.get(), &rep);
-      std::printf("# t %.3f cycle %lld: %s, %d iterations, inf_pr %.3g (%s) %s\n", t, static_cast<long long>(rep.cycle),
-                  plan ? "accepted" : "FAILED", rep.stats.iterations, rep.stats.final_inf_pr, rep.stats.worst_group.c_str(),
+      std::printf("# t %.3f cycle %lld: %s, %d iterations (%.0f ms), guess inf_pr %.3g (%s), final %.3g (%s) %s\n", t,
+                  static_cast<long long>(rep.cycle), plan ? "accepted" : "FAILED", rep.stats.iterations, rep.stats.solve_ms,
+                  rep.guess_inf_pr, rep.guess_worst_group.c_str(), rep.stats.final_inf_pr, rep.stats.worst_group.c_str(),
                   rep.reason.c_str());
       if (plan) pending = plan;
       else ++fails;

@@ -79,13 +79,17 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
     return nullptr;
   }
   report->init_ms = msSince(t_init);
+  report->guess_inf_pr = problem->maxViolation(x0.data(), &report->guess_worst_group);
   report->variables = problem->numVariables();
   report->constraints = problem->numConstraints();
 
   RefreshingProvider provider(updates, prev, t_next, config_.alpha, problem->initialStateTarget(), report);
   planner::SolverOptions options = config_.solver;
   if (!prev) options.max_iterations = std::max(options.max_iterations, config_.first_cycle_max_iterations);
-  const planner::SolveResult r = planner::solve(*problem, x0, options, config_.in_solver_updates ? &provider : nullptr);
+  const bool duals = config_.reuse_duals && prev && last_point_.lambda.size() == static_cast<size_t>(problem->numConstraints()) &&
+                     last_point_.z_lower.size() == x0.size();
+  const planner::SolveResult r = planner::solve(*problem, x0, options, config_.in_solver_updates ? &provider : nullptr,
+                                                duals ? &last_point_ : nullptr);
   report->stats = r.stats;
   const bool finite = std::isfinite(r.stats.final_inf_pr) && std::isfinite(r.stats.final_cost);
   if (!finite || !(r.stats.final_inf_pr <= config_.accept_max_violation)) {
@@ -100,6 +104,7 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
   plan->touchdown_speed = touchdownSpeeds(r.solution);
   plan->start_feet = problem->task().feet;
   report->accepted = true;
+  last_point_ = r.point;
   return plan;
 }
 

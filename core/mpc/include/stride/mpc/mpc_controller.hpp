@@ -52,6 +52,7 @@ struct MpcConfig {
   int first_cycle_max_iterations = 200;  // without a previous plan (start, or after it ran out): the
                                          // robot stands meanwhile, so the first plan may take longer
   bool in_solver_updates = true;       // refresh the initial-state target at every iteration
+  bool reuse_duals = false;            // start Ipopt from the previous accepted solve's multipliers
 };
 
 struct CycleReport {
@@ -62,6 +63,8 @@ struct CycleReport {
   bool goal_clamped = false;
   planner::SolverStats stats;
   double init_ms = 0.0;
+  double guess_inf_pr = 0.0;      // the initial guess's worst violation, and where
+  std::string guess_worst_group;
   int target_updates = 0;
   planner::BaseState first_target, last_target;
   int variables = 0, constraints = 0;
@@ -88,6 +91,7 @@ class MpcController {
   planner::PlannerParams params_;
   MpcConfig config_;
   std::unique_ptr<CycleInitializer> initializer_;
+  planner::PrimalDual last_point_;  // of the last accepted plan (constant-size problem: same dimensions)
 };
 
 }  // namespace stride::mpc

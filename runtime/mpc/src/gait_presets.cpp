@@ -12,7 +12,8 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     p.gait.timing.duty_factor = 0.75;
     p.gait.timing.cycle_factor = 0.6;  // cycle = 1.2 s, swing 0.3 s
     p.gait.timing.offsets = {0.05, 0.25, 0.15, 0.35};  // LF, RF, LH, RH lift-offs spread over a cycle
-    p.max_speed_mps = 0.25;
+    // One step per foot per horizon: a 0.3 m step (the paper's walk) every 3 s.
+    p.max_speed_mps = 0.1;
     p.max_iterations = 30;
   } else {
     // Trot: diagonal pairs (LF+RH, RF+LH) half a cycle apart, 0.3 s swings.

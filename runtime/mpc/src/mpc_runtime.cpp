@@ -114,8 +114,18 @@ void MpcRuntime::release(Nanos t_k_ns) {
   if (have_state) {
     const mpc::Measurement now = mpc::measure(s, robot_, controller_->model());
     Updates updates(this, t_k);
-    plan = controller_->cycle(k_, t_next, now, &updates, goal_(t_k), terrain_(t_k), current_.get(), &report);
+    bool forced = false;
+    for (const ForcedSolverFailure& f : config_.forced_failures)
+      forced |= t_k >= f.at_s - 1e-9 && t_k < f.at_s + f.cycles * period() - 1e-9;
+    if (forced) {
+      report.cycle = k_;
+      report.t_next = t_next;
+      report.reason = "forced solver failure (fault injection)";
+    } else {
+      plan = controller_->cycle(k_, t_next, now, &updates, goal_(t_k), terrain_(t_k), current_.get(), &report);
+    }
     MpcCycleRecord rec;
+    rec.forced = forced;
     rec.t_next = t_next;
     rec.solve_ms = report.stats.solve_ms;
     rec.iterations = report.stats.iterations;
@@ -150,6 +160,7 @@ MpcCounters MpcRuntime::counters(double end_time) const {
     c.solve_ms.push_back(r.solve_ms);
     c.iterations.push_back(r.iterations);
     if (r.goal_clamped) ++c.goal_clamped;
+    if (r.forced) ++c.forced_failures;
     if (r.accepted) ++c.accepted;
     else ++c.fallbacks;
     if (r.late) ++c.late;

@@ -52,22 +52,30 @@ class StateHistory {
   std::atomic<int64_t> skipped_{0};
 };
 
+// Fault injection: the cycles released in [at_s, at_s + cycles / f) skip the solve and count as
+// failed ("forced"), so the runtime's fallback (the previous plan, then standing) is exercised.
+struct ForcedSolverFailure {
+  double at_s = 0.0;
+  int cycles = 1;
+};
+
 struct MpcRuntimeConfig {
   double rate_hz = 10.0;
   double start_s = 1.5;        // first release (after the stand-up); its plan starts at start_s + 1/f
   bool lockstep = true;
   mpc::MpcConfig mpc;
+  std::vector<ForcedSolverFailure> forced_failures;
 };
 
 struct MpcCycleRecord {
   double t_next = 0.0;
-  bool accepted = false, late = false, goal_clamped = false;
+  bool accepted = false, late = false, goal_clamped = false, forced = false;
   double solve_ms = 0.0;
   int iterations = 0;
 };
 
 struct MpcCounters {
-  int64_t cycles = 0, accepted = 0, failed = 0, late = 0, fallbacks = 0, goal_clamped = 0;
+  int64_t cycles = 0, accepted = 0, failed = 0, late = 0, fallbacks = 0, goal_clamped = 0, forced_failures = 0;
   std::vector<double> solve_ms;   // per cycle, Ipopt wall time
   std::vector<int> iterations;    // per cycle
 };

@@ -4,6 +4,9 @@
 #include <stride/planner/robot_model.hpp>
 #include <stride_lcm/channels.hpp>
 #include <stride_lcm/goal_t.hpp>
+#ifdef STRIDE_HAVE_PERCEPTION
+#include <stride/runtime/scene_truth.hpp>
+#endif
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -63,7 +66,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   rc.mpc = cfg;
   runtime_ = std::make_unique<MpcRuntime>(
       rc, robot_, controller_.get(), clock_, &history_, &plans_, [this](double t) { return goalAt(t); },
-      [this](double) { return terrain_; }, [this](const mpc::CycleReport& r, const mpc::MpcPlan* p) { onCycle(r, p); });
+      [this](double t) { return terrainFor(t); }, [this](const mpc::CycleReport& r, const mpc::MpcPlan* p) { onCycle(r, p); });
   wbc::StandMotion stand_up;
   stand_up.stand_up_duration_s = std::min(1.0, 0.7 * options_.start_s);
   reference_ = std::make_unique<PlanReferenceSource>(robot_, model_, stand_up, &plans_, &history_,
@@ -78,6 +81,48 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   t.rt_priority = options_.mpc_rt_priority;
   t.cpu = options_.mpc_cpu;
   task_ = std::make_unique<PeriodicTask>(t, clock_, [this](Nanos release) { runtime_->release(release); });
+#ifdef STRIDE_HAVE_PERCEPTION
+  if (options_.perception != WalkingOptions::Perception::Off) {
+    PerceptionRuntimeConfig pc;
+    pc.lockstep = options_.lockstep;
+    pc.lcm_url = options_.lcm_url;
+    pc.ignore_depth_from_s = options_.depth_ignore_from_s;
+    pc.ignore_depth_for_s = options_.depth_ignore_for_s;
+    auto pose = [this](double at, PerceptionPose* p) {
+      wbc::WbcState s;
+      if (options_.lockstep && !history_.waitFor(at)) return false;
+      if (!history_.at(at, &s) && !history_.latest(&s)) return false;
+      const Eigen::Matrix3d R = s.base_quat.toRotationMatrix();
+      p->x = s.base_pos.x();
+      p->y = s.base_pos.y();
+      p->yaw = std::atan2(R(1, 0), R(0, 0));
+      // Ground under the stance feet (all feet when none is in contact).
+      double sum = 0.0, lowest = 1e300;
+      int n = 0;
+      for (int i = 0; i < 4; ++i) {
+        const double z = (s.base_pos + R * robot_.footPositionBase(i, s.q.segment<3>(3 * i))).z() - robot_.footRadius();
+        lowest = std::min(lowest, z);
+        if (s.foot_contact[static_cast<size_t>(i)]) {
+          sum += z;
+          ++n;
+        }
+      }
+      p->ground = n > 0 ? sum / n : lowest;
+      return true;
+    };
+    perception_ = std::make_unique<PerceptionRuntime>(pc, pose);
+    planned_footholds_.reserve(100000);
+    TaskOptions pt;
+    pt.name = "perception";
+    pt.period = fromSeconds(1.0 / 6.0);
+    // 10 ms after the sensors' 6 Hz capture ticks (the simulator's front camera at tick
+    // ceil(400 k / 6), the rear one a tick later), so each release fuses the frames of its cycle.
+    pt.first_release = fromSeconds(0.01);
+    pt.rt_priority = options_.perception_rt_priority;
+    pt.cpu = options_.mpc_cpu;
+    perception_task_ = std::make_unique<PeriodicTask>(pt, clock_, [this](Nanos r) { perception_->release(toSeconds(r)); });
+  }
+#endif
   lcm_ = std::make_unique<lcm::LCM>(options_.lcm_url);
   if (!lcm_->good()) throw std::runtime_error("WalkingStack: LCM init failed for " + options_.lcm_url);
 }
@@ -117,9 +162,46 @@ void WalkingStack::addTiming(TimingPublisher* publisher) {
   info.rt_priority = task_->rtPriorityApplied();
   info.cpu = options_.mpc_cpu;
   publisher->add(info);
+#ifdef STRIDE_HAVE_PERCEPTION
+  if (perception_task_) {
+    ThreadTimingInfo p;
+    p.recorder = &perception_task_->timing();
+    p.rt_priority = perception_task_->rtPriorityApplied();
+    p.cpu = options_.mpc_cpu;
+    publisher->add(p);
+  }
+#endif
+}
+
+terrain::TerrainPtr WalkingStack::terrainFor(double t) {
+#ifdef STRIDE_HAVE_PERCEPTION
+  if (perception_ && perception_decided_ >= 0) {
+    // Lockstep: the map of the newest perception release at or before t, whatever the speed.
+    if (options_.lockstep) perception_task_->waitForReleasesUpTo(fromSeconds(t));
+    if (perception_decided_ == 0) {
+      const bool have_depth = perception_->framesFused() > 0;
+      perception_decided_ = options_.perception == WalkingOptions::Perception::On || have_depth ? 1 : -1;
+      if (perception_decided_ < 0)
+        std::fprintf(stderr, "stride_onboard: no depth frames by the first MPC cycle (t = %.3f s): planning on the scenario's terrain\n", t);
+    }
+    if (perception_decided_ > 0) {
+      if (auto map = perception_->terrainForPlanner(t)) return map;
+      static const terrain::TerrainPtr kNoMapYet = std::make_shared<terrain::FlatTerrain>(0.0);
+      return kNoMapYet;
+    }
+  }
+#endif
+  (void)t;
+  return terrain_;
 }
 
 void WalkingStack::start() {
+#ifdef STRIDE_HAVE_PERCEPTION
+  if (perception_) {
+    perception_->start();
+    perception_task_->start();
+  }
+#endif
   task_->start();
   lcm_thread_ = std::thread([this] { lcmLoop(); });
 }
@@ -157,6 +239,18 @@ void WalkingStack::onCycle(const mpc::CycleReport& r, const mpc::MpcPlan* plan) 
     lcm_->publish(stride_lcm::channels::kPlan, &pm);
   }
   ++telemetry_seq_;
+#ifdef STRIDE_HAVE_PERCEPTION
+  // Footholds the robot lands on before the next plan can change them (for the edge check).
+  if (plan && planned_footholds_.size() + 8 < planned_footholds_.capacity()) {
+    const double T = runtime_->period();
+    for (int i = 0; i < 4; ++i) {
+      const planner::FootSchedule fs = plan->solution.schedule(i);
+      if (fs.touchdown >= 0.0 && fs.touchdown < T) planned_footholds_.push_back({fs.stance2.x(), fs.stance2.y()});
+      if (fs.starts_in_swing && fs.window_start >= 0.0 && fs.window_start < T)
+        planned_footholds_.push_back({fs.stance1.x(), fs.stance1.y()});
+    }
+  }
+#endif
   for (size_t i = 0; i < r.stats.per_iteration.size(); ++i)
     solver_rows_.push_back({static_cast<double>(r.cycle), static_cast<double>(i), r.stats.per_iteration[i].cost,
                             r.stats.per_iteration[i].inf_pr});
@@ -166,6 +260,12 @@ void WalkingStack::stop() {
   if (stopped_) return;
   stopped_ = true;
   runtime_->stop();
+#ifdef STRIDE_HAVE_PERCEPTION
+  if (perception_) {
+    perception_->stop();
+    perception_task_->stopAndJoin();
+  }
+#endif
   if (task_) task_->stopAndJoin();
   lcm_stop_ = true;
   if (lcm_thread_.joinable()) lcm_thread_.join();
@@ -200,6 +300,20 @@ nlohmann::json WalkingStack::summary() const {
   j["goals_received"] = goals_received_;
   j["goals_rejected"] = goals_rejected_;
   j["terrain"] = terrain_->describe();
+#ifdef STRIDE_HAVE_PERCEPTION
+  j["perception"] = !perception_ ? "off" : perception_decided_ > 0 ? "on" : perception_decided_ < 0 ? "off (no depth by the first MPC cycle)" : "undecided (no MPC cycle)";
+  if (perception_) {
+    // Evaluation against the scene's true boxes (never planned on): map accuracy, and how far
+    // the footholds landed from true edges.
+    const SceneTruth truth(options_.scenario.boxes);
+    j.update(perception_->summary([&truth](double x, double y) { return truth.height(x, y); }));
+    if (const auto snap = perception_->newestSnapshot()) j["terrain"] = elevation::HeightMapTerrain(snap).describe();
+    double closest = 1e9;
+    for (const auto& f : planned_footholds_) closest = std::min(closest, truth.distanceToEdge(f[0], f[1]));
+    j["planned_footholds"] = planned_footholds_.size();
+    j["min_planned_foothold_edge_distance_m"] = planned_footholds_.empty() ? nlohmann::json(nullptr) : nlohmann::json(closest);
+  }
+#endif
   return j;
 }
 

@@ -32,7 +32,11 @@ const char* kUsage =
     "  --startup-timeout-s S        wait for the first state (default 30)\n"
     "  --stream-end-timeout-s S     no state this long ends the run (default 2)\n"
     "  --watchdog-ms MS             real time: no fresh state this long -> damping (default 10)\n"
-    "  --stop-commands-at S         fault injection: stop sending commands at runtime time S\n";
+    "  --stop-commands-at S         fault injection: stop sending commands at runtime time S\n"
+    "  --perception auto|on|off     walk/trot: plan on the perceived 6 Hz height map (auto, default:\n"
+    "                               when depth frames arrive before the first MPC cycle; off: the\n"
+    "                               scenario's true terrain)\n"
+    "  --depth-dropout S,D          fault injection: the perception discards depth stamped in [S, S+D)\n";
 
 [[noreturn]] void usageError(const std::string& msg) {
   std::cerr << "stride_onboard: " << msg << "\n" << kUsage;
@@ -56,6 +60,8 @@ int main(int argc, char** argv) {
   std::string gait, tracking_csv, solver_csv, lmtr_model;
   double mpc_hz = 0.0;
   int max_iter = 0;
+  std::string perception = "auto";
+  double dropout_from = -1.0, dropout_for = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string opt = argv[i];
     auto value = [&]() -> std::string {
@@ -86,6 +92,16 @@ int main(int argc, char** argv) {
     else if (opt == "--tracking-csv") tracking_csv = value();
     else if (opt == "--solver-csv") solver_csv = value();
     else if (opt == "--lmtr-model") lmtr_model = value();
+    else if (opt == "--perception") {
+      perception = value();
+      if (perception != "auto" && perception != "on" && perception != "off") usageError("--perception must be auto, on or off");
+    } else if (opt == "--depth-dropout") {
+      const std::string v = value();
+      const size_t comma = v.find(',');
+      if (comma == std::string::npos) usageError("--depth-dropout needs START,DURATION (seconds)");
+      dropout_from = number(opt, v.substr(0, comma), 0, 1e6);
+      dropout_for = number(opt, v.substr(comma + 1), 0, 1e6);
+    }
     else usageError("unknown option '" + opt + "'");
   }
   if (cfg.scenario_path.empty()) usageError("--scenario FILE is required");
@@ -111,6 +127,11 @@ int main(int argc, char** argv) {
         o.tracking_csv = tracking_csv;
         o.solver_csv = solver_csv;
         o.lmtr_model = lmtr_model;
+        o.perception = perception == "on"    ? WalkingOptions::Perception::On
+                       : perception == "off" ? WalkingOptions::Perception::Off
+                                             : WalkingOptions::Perception::Auto;
+        o.depth_ignore_from_s = dropout_from;
+        o.depth_ignore_for_s = dropout_for;
         return std::unique_ptr<OnboardExtension>(std::make_unique<WalkingStack>(o, robot, clock));
       };
 #else

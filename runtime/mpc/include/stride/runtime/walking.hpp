@@ -10,6 +10,9 @@
 #include <stride/runtime/periodic_task.hpp>
 #include <stride/runtime/telemetry.hpp>
 #include <stride/scenario/scenario.hpp>
+#ifdef STRIDE_HAVE_PERCEPTION
+#include <stride/runtime/perception_runtime.hpp>
+#endif
 
 #include <nlohmann/json.hpp>
 
@@ -50,6 +53,13 @@ struct WalkingOptions {
   std::string lmtr_model;        // gait lmtr: model file; empty: defaultLmtrModelPath()
   int mpc_rt_priority = 60;
   int mpc_cpu = -1;
+  // Perception (Sec. III-E, runtime/perception): the planner's terrain is the newest 6 Hz map.
+  // Auto: on when depth frames have arrived by the first MPC cycle, else the scenario's true
+  // terrain (flat runs without depth). Off: the scenario's true terrain.
+  enum class Perception { Auto, On, Off };
+  Perception perception = Perception::Auto;
+  int perception_rt_priority = 40;  // below the MPC
+  double depth_ignore_from_s = -1.0, depth_ignore_for_s = 0.0;  // fault: discard depth in this window
 };
 
 class WalkingStack final : public OnboardExtension {
@@ -68,6 +78,7 @@ class WalkingStack final : public OnboardExtension {
   void onCycle(const mpc::CycleReport& report, const mpc::MpcPlan* plan);
   mpc::UserGoal goalAt(double t);
   void lcmLoop();
+  terrain::TerrainPtr terrainFor(double t);  // MPC thread: the perceived map, or the true terrain
 
   WalkingOptions options_;
   const robot::RobotDescription& robot_;
@@ -94,6 +105,12 @@ class WalkingStack final : public OnboardExtension {
   std::vector<std::array<double, 4>> solver_rows_;  // cycle, iteration, cost, inf_pr
   std::unique_ptr<TrackingLog> tracking_;
   bool stopped_ = false;
+#ifdef STRIDE_HAVE_PERCEPTION
+  std::unique_ptr<PerceptionRuntime> perception_;
+  std::unique_ptr<PeriodicTask> perception_task_;
+  int perception_decided_ = 0;  // MPC thread: 0 not yet, 1 planning on the map, -1 on the true terrain
+  std::vector<std::array<double, 2>> planned_footholds_;  // touchdowns within a plan's first period
+#endif
 };
 
 }  // namespace stride::runtime

@@ -213,7 +213,14 @@ struct CommandInbox {
   std::int64_t accepted = 0;
   std::map<std::string, std::int64_t> rejected;
 
-  void onCommand(const lcm::ReceiveBuffer*, const std::string&, const stride_lcm::joint_command_t* cmd) {
+  // Raw subscription: a message that does not decode is counted (lcm-cpp's typed one only prints).
+  void onCommand(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    stride_lcm::joint_command_t msg;
+    if (msg.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+      ++rejected["malformed"];
+      return;
+    }
+    const stride_lcm::joint_command_t* cmd = &msg;
     const CommandVerdict v = sim->accept(*cmd, min_state_seq, max_state_seq);
     if (v == CommandVerdict::Accepted) {
       ++accepted;
@@ -571,8 +578,8 @@ int main(int argc, char** argv) {
     stride::sim::rollPitchYaw(st.base_quat, &roll, &pitch, &yaw);
     std::int64_t rejected_total = 0;
     nlohmann::json by_reason = nlohmann::json::object();
-    for (const char* r : {"wrong_state_seq", "out_of_order", "non_finite", "bad_mode", "bad_gain", "out_of_limits",
-                          "seq_jump"}) {
+    for (const char* r : {"malformed", "wrong_state_seq", "out_of_order", "non_finite", "bad_mode", "bad_gain",
+                          "out_of_limits", "seq_jump"}) {
       const auto it = inbox.rejected.find(r);
       const std::int64_t n = it == inbox.rejected.end() ? 0 : it->second;
       by_reason[r] = n;

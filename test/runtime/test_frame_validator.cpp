@@ -72,3 +72,31 @@ TEST(FrameValidator, StrictSequenceAndStaleness) {
   EXPECT_EQ(r, RejectReason::Stale);
   EXPECT_TRUE(v.check(frame(2, 2000), 4000000, &r));
 }
+
+TEST(FrameValidator, OutOfRangeValuesAndJumpsAreRejected) {
+  FrameValidator v(FrameCheckOptions{});
+  RejectReason r;
+  ASSERT_TRUE(v.check(frame(1, 2500), 0, &r));
+  SensorFrame zero_quat = frame(2, 5000);
+  zero_quat.base_quat = {0, 0, 0, 0};
+  EXPECT_FALSE(v.check(zero_quat, 0, &r));
+  EXPECT_EQ(r, RejectReason::OutOfRange);
+  SensorFrame huge = frame(2, 5000);
+  huge.joint_pos[4] = 1e200;
+  EXPECT_FALSE(v.check(huge, 0, &r));
+  EXPECT_EQ(r, RejectReason::OutOfRange);
+  SensorFrame negative_force = frame(2, 5000);
+  negative_force.foot_contact_force[2] = -5;
+  EXPECT_FALSE(v.check(negative_force, 0, &r));
+  EXPECT_EQ(r, RejectReason::OutOfRange);
+  // A forged seq far ahead would make every real frame after it out of order: rejected.
+  EXPECT_FALSE(v.check(frame(1 + 4001, 5000), 0, &r));
+  EXPECT_EQ(r, RejectReason::SeqJump);
+  EXPECT_FALSE(v.check(frame(2, 5000 + 10000001), 0, &r));
+  EXPECT_EQ(r, RejectReason::TimeJump);
+  // The real stream goes on.
+  EXPECT_TRUE(v.check(frame(2, 5000), 0, &r));
+  EXPECT_TRUE(v.check(frame(2 + 4000, 5000 + 10000000), 0, &r));  // at the bounds: accepted
+  EXPECT_EQ(v.counters().rejected[static_cast<int>(RejectReason::OutOfRange)], 3);
+  EXPECT_STREQ(rejectReasonName(RejectReason::SeqJump), "seq_jump");
+}

@@ -41,6 +41,7 @@ TEST(LcmHalNoAllocation, ReadAndWriteAllocateNothing) {
   ASSERT_TRUE(peer.good());
   stride_lcm::robot_state_t s{};
   s.base_quat[0] = 1;
+  s.imu_quat[0] = 1;  // a zero quaternion is out of range
   SensorFrame f;
   CommandFrame c;
   c.mode = CommandFrame::Mode::TorquePd;

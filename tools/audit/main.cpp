@@ -2,6 +2,7 @@
 // Per thread (from timing_samples_t): release jitter, execution time, period, deadline misses
 // (total and longest run), skipped releases, plan age; LCM sequence gaps on the HAL channels;
 // p50/p99/p99.9/max, log2 histograms (JSON and PNG), pass/fail against thresholds.
+#include <stride/runtime/lcm_decode.hpp>
 #include <stride/runtime/timing_recorder.hpp>
 #include <stride_lcm/channels.hpp>
 #include <stride_lcm/joint_command_t.hpp>
@@ -72,7 +73,7 @@ struct Audit {
   void onEvent(const std::string& channel, const void* data, int size) {
     if (channel == stride_lcm::channels::kTimingSamples) {
       stride_lcm::timing_samples_t m;
-      if (m.decode(data, 0, size) < 0) {
+      if (stride::runtime::decodeUntrusted(&m, data, size) < 0) {
         ++undecodable;
         return;
       }
@@ -93,14 +94,14 @@ struct Audit {
       }
     } else if (channel == stride_lcm::channels::kState) {
       stride_lcm::robot_state_t m;
-      if (m.decode(data, 0, size) < 0) {
+      if (stride::runtime::decodeUntrusted(&m, data, size) < 0) {
         ++undecodable;
         return;
       }
       state.see(m.seq);
     } else if (channel == stride_lcm::channels::kCommand) {
       stride_lcm::joint_command_t m;
-      if (m.decode(data, 0, size) < 0) {
+      if (stride::runtime::decodeUntrusted(&m, data, size) < 0) {
         ++undecodable;
         return;
       }

@@ -8,6 +8,7 @@
 // lockstep (a simulator that steps only on the command answering each state: the handshake and
 // the same command checks). auto (default) tells them apart by listening 0.3 s without answering.
 #include <stride/robot/robot_description.hpp>
+#include <stride/runtime/lcm_decode.hpp>
 #include <stride_lcm/channels.hpp>
 #include <stride_lcm/depth_points_t.hpp>
 #include <stride_lcm/joint_command_t.hpp>
@@ -324,7 +325,7 @@ class Checker {
 
   void onState(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     stride_lcm::robot_state_t s;
-    if (s.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+    if (stride::runtime::decodeUntrusted(&s, rbuf->data, static_cast<int>(rbuf->data_size)) < 0) {
       ++undecodable_["STRIDE_STATE"];
       return;
     }
@@ -333,7 +334,7 @@ class Checker {
   }
   void onDepth(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
     stride_lcm::depth_points_t d;
-    if (d.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+    if (stride::runtime::decodeUntrusted(&d, rbuf->data, static_cast<int>(rbuf->data_size)) < 0) {
       ++undecodable_[channel];
       return;
     }

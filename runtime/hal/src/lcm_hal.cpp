@@ -1,5 +1,7 @@
 #include "stride/runtime/lcm_hal.hpp"
 
+#include <stride/runtime/lcm_decode.hpp>
+
 #include <lcm/lcm-cpp.hpp>
 #include <stride_lcm/channels.hpp>
 #include <stride_lcm/joint_command_t.hpp>
@@ -27,7 +29,7 @@ LcmHal::~LcmHal() = default;
 
 void LcmHal::onState(const lcm::ReceiveBuffer* rbuf, const std::string&) {
   stride_lcm::robot_state_t msg;
-  if (msg.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+  if (decodeUntrusted(&msg, rbuf->data, static_cast<int>(rbuf->data_size)) < 0) {
     validator_.countMalformed();
     return;
   }

@@ -1,8 +1,9 @@
 #pragma once
 // The hardware abstraction layer: `read` a fixed-size sensor frame, `write` a fixed-size command
 // frame. Its implementation speaks LCM (lcm_hal.hpp); the peer is the simulator or a robot driver.
-// Frames are checked on the way in: malformed, non-finite, duplicate, out-of-order, time-regressed
-// or stale frames are rejected and counted by reason; nothing of them reaches the controller.
+// Frames are checked on the way in: malformed, non-finite, out-of-range, duplicate, out-of-order,
+// jumping, time-regressed or stale frames are rejected and counted by reason; nothing of them
+// reaches the controller.
 
 #include <stride/runtime/clock.hpp>
 
@@ -44,6 +45,9 @@ enum class RejectReason : int {
   UnexpectedSeq,     // strict sequence (lockstep): seq != last + 1
   TimeRegression,    // higher seq but an earlier utime
   Stale,             // older than max_age against the runtime clock
+  OutOfRange,        // a value no robot reports (FrameRanges): a corrupted or forged frame
+  SeqJump,           // seq more than max_seq_jump above the last accepted
+  TimeJump,          // utime more than max_utime_jump above the last accepted
   kCount
 };
 inline constexpr int kNumRejectReasons = static_cast<int>(RejectReason::kCount);
@@ -62,9 +66,28 @@ struct HalCounters {
   }
 };
 
+// Bounds no real state comes near; generous so that only corrupted or forged frames hit them.
+struct FrameRanges {
+  double joint_pos = 12.6;        // rad (the HFE/KFE range is +-3 pi)
+  double joint_vel = 200.0;       // rad/s
+  double joint_tau = 1000.0;      // N m
+  double quat_norm_tolerance = 0.1;  // | |q| - 1 |, imu and base
+  double gyro = 100.0;            // rad/s
+  double acc = 2000.0;            // m/s^2
+  double base_pos = 1e5;          // m
+  double base_lin_vel = 100.0;    // m/s
+  double base_ang_vel = 100.0;    // rad/s
+  double contact_force = 1e5;     // N, and >= 0
+};
+
 struct FrameCheckOptions {
   bool strict_sequence = false;  // lockstep: after the first frame, seq must be last + 1
   Nanos max_age = 0;             // > 0: reject frames older than this (utime vs runtime clock)
+  // One corrupted or forged frame with a huge seq or utime would otherwise lock out the real
+  // stream for good (everything after it out of order or regressed in time).
+  std::int64_t max_seq_jump = 4000;       // 10 s of 400 Hz states
+  std::int64_t max_utime_jump_us = 10000000;  // 10 s
+  FrameRanges ranges;
 };
 
 // The checks, separate from transport so a conformance test can feed any frames.

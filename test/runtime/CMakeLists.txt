@@ -2,3 +2,4 @@ stride_add_gtest(test_runtime_hal LABEL unit SOURCES test_frame_validator.cpp te
 stride_add_gtest(test_runtime_clock LABEL unit SOURCES test_clock.cpp LIBS stride_onboard_core)
 stride_add_gtest(test_runtime_hal_no_alloc LABEL unit SOURCES test_hal_no_allocation.cpp LIBS stride_hal stride_lcm_types)
 stride_add_gtest(test_runtime_wbc_loop LABEL unit SOURCES test_wbc_loop.cpp LIBS stride_onboard_core)
+stride_add_gtest(test_runtime_wbc_loop_no_alloc LABEL unit SOURCES test_wbc_loop_no_alloc.cpp LIBS stride_onboard_core)

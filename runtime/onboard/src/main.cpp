@@ -36,7 +36,13 @@ const char* kUsage =
     "  --perception auto|on|off     walk/trot: plan on the perceived 6 Hz height map (auto, default:\n"
     "                               when depth frames arrive before the first MPC cycle; off: the\n"
     "                               scenario's true terrain)\n"
-    "  --depth-dropout S,D          fault injection: the perception discards depth stamped in [S, S+D)\n";
+    "  --depth-dropout S,D          fault injection: the perception discards depth stamped in [S, S+D)\n"
+    "Real time (--mode realtime; the same threads as lockstep, only the clock differs):\n"
+    "  --wbc-cpu N, --mpc-cpu N     pin the WBC / MPC thread to a CPU (default: not pinned)\n"
+    "  --no-rt                      do not ask for SCHED_FIFO (default: WBC 80 > MPC 60 > perception 40)\n"
+    "  --no-mlock                   do not lock memory (default: mlockall where permitted)\n"
+    "  Where SCHED_FIFO, affinity or mlockall are not permitted, one line on stderr says so, the run\n"
+    "  goes on, and timing_stats_t (rt_priority, memory_locked) and the summary carry the flags.\n";
 
 [[noreturn]] void usageError(const std::string& msg) {
   std::cerr << "stride_onboard: " << msg << "\n" << kUsage;
@@ -62,6 +68,8 @@ int main(int argc, char** argv) {
   int max_iter = 0;
   std::string perception = "auto";
   double dropout_from = -1.0, dropout_for = 0.0;
+  int mpc_cpu = -1;
+  bool realtime_priorities = true;
   for (int i = 1; i < argc; ++i) {
     const std::string opt = argv[i];
     auto value = [&]() -> std::string {
@@ -102,8 +110,13 @@ int main(int argc, char** argv) {
       dropout_from = number(opt, v.substr(0, comma), 0, 1e6);
       dropout_for = number(opt, v.substr(comma + 1), 0, 1e6);
     }
+    else if (opt == "--wbc-cpu") cfg.loop.cpu = static_cast<int>(number(opt, value(), 0, 1023));
+    else if (opt == "--mpc-cpu") mpc_cpu = static_cast<int>(number(opt, value(), 0, 1023));
+    else if (opt == "--no-rt") realtime_priorities = false;
+    else if (opt == "--no-mlock") cfg.lock_memory = false;
     else usageError("unknown option '" + opt + "'");
   }
+  if (!realtime_priorities) cfg.loop.rt_priority = 0;
   if (cfg.scenario_path.empty()) usageError("--scenario FILE is required");
   try {
     cfg.scenario = stride::scenario::loadScenarioFile(cfg.scenario_path);
@@ -126,6 +139,8 @@ int main(int argc, char** argv) {
         o.max_iterations = max_iter;
         o.tracking_csv = tracking_csv;
         o.solver_csv = solver_csv;
+        o.mpc_cpu = mpc_cpu;
+        if (!realtime_priorities) o.mpc_rt_priority = o.perception_rt_priority = 0;
         o.lmtr_model = lmtr_model;
         o.perception = perception == "on"    ? WalkingOptions::Perception::On
                        : perception == "off" ? WalkingOptions::Perception::Off

@@ -8,7 +8,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <cmath>
 #include <memory>
 #include <thread>
@@ -31,6 +37,20 @@ std::string hex64(std::uint64_t v) {
 }  // namespace
 
 std::string runOnboard(const OnboardConfig& config) {
+  // Locked before any thread starts, so their stacks and every later allocation stay resident.
+  std::atomic<bool> memory_locked{false};
+  int mlock_error = 0;
+  if (config.lock_memory) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      memory_locked.store(true);
+    } else {
+      mlock_error = errno;
+      std::fprintf(stderr,
+                   "stride_onboard: mlockall not permitted (%s); memory may be paged out, timing telemetry "
+                   "memory_locked=false (needs CAP_IPC_LOCK or a memlock limit)\n",
+                   std::strerror(mlock_error));
+    }
+  }
   const auto description =
       robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath());
   std::unique_ptr<RuntimeClock> clock;
@@ -68,7 +88,10 @@ std::string runOnboard(const OnboardConfig& config) {
 
   TimingPublisher publisher(config.lcm_url, clock.get());
   std::int64_t wbc_overruns = 0;
-  publisher.add(ThreadTimingInfo{&wbc_loop.timing(), false, false, loop.cpu, &wbc_overruns});
+  publisher.setMemoryLocked(&memory_locked);
+  ThreadTimingInfo wbc_info{&wbc_loop.timing(), false, false, loop.cpu, &wbc_overruns};
+  wbc_info.rt_priority_live = wbc_loop.rtPriorityFlag();
+  publisher.add(wbc_info);
   if (extension) extension->addTiming(&publisher);
   TaskOptions telemetry_options;
   telemetry_options.name = "telemetry";
@@ -122,7 +145,12 @@ std::string runOnboard(const OnboardConfig& config) {
   j["max_speed_mps"] = st.max_speed_xy;
   j["max_joint_speed_last_s"] = st.max_joint_speed_last_s;
   j["rt_priority"] = st.rt_priority;
-  j["memory_locked"] = st.memory_locked;
+  j["memory_locked"] = memory_locked.load();
+  j["realtime_setup"] = {{"wbc_sched_fifo", st.rt_priority},
+                         {"wbc_priority", loop.rt_priority},
+                         {"wbc_cpu", loop.cpu},
+                         {"memory_locked", memory_locked.load()},
+                         {"mlock_error", mlock_error ? std::string(std::strerror(mlock_error)) : std::string()}};
   j["timing_messages"] = publisher.messagesPublished();
   j["command_digest"] = hex64(st.command_digest);
   if (extension) j.update(nlohmann::json::parse(extension->summaryJson()));

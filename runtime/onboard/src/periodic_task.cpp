@@ -3,22 +3,47 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <cstdio>
+#include <cstring>
 #include <limits>
 
 namespace stride::runtime {
+namespace {
 
-bool applyRealtimeScheduling(int priority, int cpu) {
+RealtimeResult applyQuietly(int priority, int cpu) {
+  RealtimeResult r;
   if (cpu >= 0) {
     cpu_set_t set;
     CPU_ZERO(&set);
     CPU_SET(cpu, &set);
-    pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+    r.affinity_error = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+    r.affinity = r.affinity_error == 0;
   }
-  if (priority <= 0) return false;
-  sched_param sp{};
-  sp.sched_priority = priority;
-  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+  if (priority > 0) {
+    sched_param sp{};
+    sp.sched_priority = priority;
+    r.priority_error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    r.priority = r.priority_error == 0;
+  }
+  return r;
 }
+
+}  // namespace
+
+RealtimeResult applyRealtimeScheduling(const char* thread_name, int priority, int cpu) {
+  const RealtimeResult r = applyQuietly(priority, cpu);
+  if (priority > 0 && !r.priority)
+    std::fprintf(stderr,
+                 "stride_onboard: %s thread: SCHED_FIFO priority %d not permitted (%s); running with the default "
+                 "policy, timing telemetry rt_priority=false (needs CAP_SYS_NICE or an rtprio limit)\n",
+                 thread_name, priority, std::strerror(r.priority_error));
+  if (cpu >= 0 && !r.affinity)
+    std::fprintf(stderr, "stride_onboard: %s thread: CPU affinity to cpu %d refused (%s); not pinned\n", thread_name,
+                 cpu, std::strerror(r.affinity_error));
+  return r;
+}
+
+bool applyRealtimeScheduling(int priority, int cpu) { return applyQuietly(priority, cpu).priority; }
 
 PeriodicTask::PeriodicTask(const TaskOptions& options, RuntimeClock* clock, std::function<void(Nanos)> fn)
     : options_(options), clock_(clock), fn_(std::move(fn)),
@@ -52,7 +77,8 @@ void PeriodicTask::stopAndJoin() {
 }
 
 void PeriodicTask::run() {
-  if (!clock_->lockstep()) rt_applied_.store(applyRealtimeScheduling(options_.rt_priority, options_.cpu));
+  if (!clock_->lockstep())
+    rt_applied_.store(applyRealtimeScheduling(options_.name.c_str(), options_.rt_priority, options_.cpu).priority);
   Nanos release = options_.first_release;
   const Nanos start_mono = monotonicNow();
   std::int64_t tick = 0;

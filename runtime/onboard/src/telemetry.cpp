@@ -50,8 +50,8 @@ void TimingPublisher::publishWindow() {
     m.exec_p50_ms = de.p50;
     m.exec_p99_ms = de.p99;
     m.exec_max_ms = de.max;
-    m.rt_priority = e.info.rt_priority;
-    m.memory_locked = e.info.memory_locked;
+    m.rt_priority = e.info.rt_priority_live ? e.info.rt_priority_live->load() : e.info.rt_priority;
+    m.memory_locked = memory_locked_ ? memory_locked_->load() : e.info.memory_locked;
     m.cpu = e.info.cpu;
     lcm_->publish(stride_lcm::channels::kTiming, &m);
     ++published_;

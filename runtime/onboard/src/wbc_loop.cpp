@@ -2,8 +2,6 @@
 
 #include <stride/runtime/periodic_task.hpp>
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -131,10 +129,18 @@ void WbcLoop::tick(const SensorFrame& frame, Nanos release, Nanos release_mono, 
   TickSample s;
   s.tick = tick_index_++;
   s.release_ms = static_cast<double>(release_mono - start_mono_) * 1e-6;
-  // Lockstep: lateness is the wall latency from the frame's arrival to the tick's start.
-  s.lateness_ms = static_cast<double>(begin - release_mono) * 1e-6;
   s.exec_ms = exec_ms;
-  s.missed = (end - release_mono) > options_.period;
+  s.skipped = pending_skipped_;
+  pending_skipped_ = 0;
+  if (clock_->lockstep()) {
+    // Lockstep: lateness is the wall latency from the frame's arrival to the tick's start.
+    s.lateness_ms = static_cast<double>(begin - release_mono) * 1e-6;
+    s.missed = (end - release_mono) > options_.period;
+  } else {
+    // Real time: the wake-up against the absolute release, and the deadline is the next release.
+    s.lateness_ms = static_cast<double>(rt_wake_ - release) * 1e-6;
+    s.missed = clock_->now() > release + options_.period;
+  }
   s.plan_age_ms = reference_->planAgeMs(t);
   if (s.missed) ++stats_.deadline_misses;
   timing_.record(s);
@@ -149,10 +155,10 @@ void WbcLoop::run() {
   stats_.failed_solves = 0;
   SensorFrame frame;
   bool have_frame = false;
-  // The same thread in both modes: SCHED_FIFO and locked memory where permitted (in lockstep it
-  // only shortens the handshake; the result does not depend on it).
-  stats_.rt_priority = applyRealtimeScheduling(options_.rt_priority, options_.cpu);
-  stats_.memory_locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  // The same thread in both modes: SCHED_FIFO where permitted (in lockstep it only shortens the
+  // handshake; the result does not depend on it). Memory is locked by the process (runOnboard).
+  stats_.rt_priority = applyRealtimeScheduling("wbc", options_.rt_priority, options_.cpu).priority;
+  rt_applied_.store(stats_.rt_priority);
   if (clock_->lockstep()) {
     auto* lockstep = static_cast<LockstepClock*>(clock_);
     Nanos wait = options_.startup_timeout;
@@ -180,6 +186,7 @@ void WbcLoop::run() {
     Nanos release = clock_->now();
     while (have_frame && !stop_.load()) {
       if (!clock_->sleepUntil(release)) break;
+      rt_wake_ = clock_->now();
       const Nanos mono = monotonicNow();
       SensorFrame newest;
       // The robot side ticks on its own grid: a frame due just after the release is waited for
@@ -196,6 +203,7 @@ void WbcLoop::run() {
       while (release <= now) {
         release += options_.period;
         ++stats_.overruns_skipped;
+        ++pending_skipped_;  // reported with the next tick's sample
       }
     }
   }

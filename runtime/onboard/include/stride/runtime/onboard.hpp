@@ -4,8 +4,8 @@
 //
 // Thread structure (priorities in real time, SCHED_FIFO where permitted):
 //   wbc         400 Hz, released by each state (lockstep) or 2.5 ms deadlines     prio 80
-//   mpc         f Hz PeriodicTask on the runtime clock (next issue)                prio 60
-//   perception  6 Hz PeriodicTask on the runtime clock (next issue)                prio 40
+//   mpc         f Hz PeriodicTask on the runtime clock                             prio 60
+//   perception  6 Hz PeriodicTask on the runtime clock                             prio 40
 //   telemetry   1 Hz PeriodicTask: timing_stats_t / timing_samples_t on LCM        default
 
 #include <stride/runtime/clock.hpp>
@@ -47,6 +47,7 @@ struct OnboardConfig {
   WbcLoopOptions loop;
   wbc::WbcGains gains;
   double telemetry_period_s = 1.0;
+  bool lock_memory = true;          // mlockall(MCL_CURRENT | MCL_FUTURE) where permitted
   OnboardExtensionFactory extension;  // empty: stand / scripted base motion
 };
 

@@ -45,6 +45,8 @@ class PeriodicTask {
   std::int64_t releases() const { return releases_.load(); }
   std::int64_t overrunsSkipped() const { return skipped_.load(); }
   bool rtPriorityApplied() const { return rt_applied_.load(); }
+  // The flag itself, for telemetry that reads it while the task runs (ThreadTimingInfo).
+  const std::atomic<bool>* rtPriorityFlag() const { return &rt_applied_; }
 
  private:
   void run();
@@ -62,8 +64,20 @@ class PeriodicTask {
   bool finished_ = false;
 };
 
-// Best effort: SCHED_FIFO at `priority` and CPU affinity for the calling thread. Returns whether
-// the priority was applied (false without the permission; the caller warns and goes on).
+// What asking for real-time scheduling gave (errno 0: applied or not asked).
+struct RealtimeResult {
+  bool priority = false;   // SCHED_FIFO at the priority
+  int priority_error = 0;  // errno of pthread_setschedparam (EPERM without the permission)
+  bool affinity = false;   // pinned to the cpu
+  int affinity_error = 0;
+};
+
+// Best effort: SCHED_FIFO at `priority` (0: leave the policy) and CPU affinity (-1: none) for
+// the calling thread. Where not permitted it prints one clear line on stderr naming the thread
+// (before its loop starts, never inside it) and the caller goes on with the default policy;
+// the timing telemetry carries the flags (timing_stats_t rt_priority, cpu).
+RealtimeResult applyRealtimeScheduling(const char* thread_name, int priority, int cpu);
+// Same, silent; returns whether the priority was applied.
 bool applyRealtimeScheduling(int priority, int cpu);
 
 }  // namespace stride::runtime

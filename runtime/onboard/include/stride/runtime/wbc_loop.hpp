@@ -59,8 +59,8 @@ struct WbcLoopOptions {
   double stop_commands_after_s = -1; // fault injection: stop writing commands from this time
   double damping_kd = 3.0;           // N m s / rad of the damping command
   double settle_s = 2.0;             // tracking errors are accumulated from this time on
-  int rt_priority = 80;
-  int cpu = -1;
+  int rt_priority = 80;              // SCHED_FIFO where permitted (0: leave the default policy)
+  int cpu = -1;                      // affinity, -1: none
 };
 
 // What the loop measured, for the run report (filled on the WBC thread, read after join).
@@ -81,7 +81,7 @@ struct WbcLoopStats {
   double pos_sq_sum = 0, rot_sq_sum = 0, pos_err_max = 0, rot_err_max_deg = 0;
   double max_speed_xy = 0;
   double max_joint_speed_last_s = 0;   // over the last second of the run
-  bool rt_priority = false, memory_locked = false;
+  bool rt_priority = false;           // SCHED_FIFO applied to the WBC thread (memory locking: runOnboard)
   std::uint64_t command_digest = 0xcbf29ce484222325ull;  // FNV-1a over the commands sent
 };
 
@@ -94,6 +94,8 @@ class WbcLoop {
   void stop() { stop_.store(true); }
   const WbcLoopStats& stats() const { return stats_; }
   TimingRecorder& timing() { return timing_; }
+  // Set once the loop runs (SCHED_FIFO applied to its thread), for the timing telemetry.
+  const std::atomic<bool>* rtPriorityFlag() const { return &rt_applied_; }
   std::int64_t ticks() const { return ticks_.load(); }
   // Called at the start of each tick with the runtime time (lockstep: after the clock advanced
   // and the joins below): e.g. to hand the newest state to the MPC's input buffer.
@@ -117,6 +119,7 @@ class WbcLoop {
   WbcLoopStats stats_;
   std::atomic<bool> stop_{false};
   std::atomic<std::int64_t> ticks_{0};
+  std::atomic<bool> rt_applied_{false};
   wbc::WbcState state_;
   wbc::WbcReference ref_;
   CommandFrame cmd_;
@@ -131,6 +134,8 @@ class WbcLoop {
   wbc::FootArray feet_{};
   std::vector<std::pair<double, double>> joint_speed_;  // (t, max |qd|) per tick, reserved
   Nanos start_mono_ = 0;
+  Nanos rt_wake_ = 0;           // real time: runtime time the thread woke for this release
+  std::int32_t pending_skipped_ = 0;
 };
 
 }  // namespace stride::runtime

@@ -51,9 +51,17 @@ TEST(LmtrMpcAdapter, PrepareAndGuessThroughTheCycleInterface) {
   EXPECT_NEAR(prepared.goal.y, 2.0 + 0.3, 1e-9);
   EXPECT_NEAR(prepared.goal.yaw, M_PI / 2, 1e-9);
   EXPECT_FALSE(prepared.goal.stop);
-  for (double o : prepared.gait.offsets) EXPECT_NEAR(o * 1.2, 0.2, 1e-9);
-  // gamma was the user goal brought within 0.8 m: x's goal_dx (robot-relative forward) = 0.8.
-  EXPECT_NEAR(adapter.lmtr().x()[lmtr::kChiDim], 0.8, 1e-9);
+  // All four feet lifting at 0.2 s for 0.3 s would fly: the gait repair delays the second pair
+  // (LF first, then RF, LH, RH by index among equal lift-offs) until the first has landed + 0.05 s.
+  EXPECT_NEAR(prepared.gait.offsets[0] * 1.2, 0.2, 1e-9);
+  EXPECT_NEAR(prepared.gait.offsets[1] * 1.2, 0.2, 1e-9);
+  EXPECT_NEAR(prepared.gait.offsets[2] * 1.2, 0.55, 1e-9);
+  EXPECT_NEAR(prepared.gait.offsets[3] * 1.2, 0.55, 1e-9);
+  adapter.options().repair_overlaps = false;
+  const planner::Task unrepaired = cycle.prepare(task, mpc::UserGoal{1.0, 5.0, M_PI / 2});
+  for (double o : unrepaired.gait.offsets) EXPECT_NEAR(o * 1.2, 0.2, 1e-9);
+  // gamma was the user goal brought within 1.1 m (the default): x's goal_dx (robot-relative forward) = 1.1.
+  EXPECT_NEAR(adapter.lmtr().x()[lmtr::kChiDim], 1.1, 1e-9);
   planner::TrajectoryProblem problem(pm, planner::PlannerParams{}, prepared);
   const std::vector<double> x0 = cycle.guess(problem, nullptr, 0.0);
   EXPECT_EQ(static_cast<int>(x0.size()), problem.numVariables());

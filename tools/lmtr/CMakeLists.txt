@@ -30,3 +30,11 @@ if(TARGET stride_planner_robot AND TARGET stride_init)
   target_link_libraries(stride_lmtr_gen PRIVATE stride_lmtr_expert stride_planner_robot)
   stride_target_warnings(stride_lmtr_gen)
 endif()
+
+# The runtime's MPC loop without physics, tracked nominally (diagnosis of LMTR in the MPC).
+if(TARGET stride_mpc AND TARGET stride_planner_robot)
+  add_executable(stride_lmtr_replay src/lmtr_replay_main.cpp)
+  target_link_libraries(stride_lmtr_replay PRIVATE stride_lmtr stride_mpc stride_planner_robot nlohmann_json::nlohmann_json)
+  target_compile_definitions(stride_lmtr_replay PRIVATE STRIDE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+  stride_target_warnings(stride_lmtr_replay)
+endif()

@@ -187,6 +187,131 @@ std::vector<double> heuristicGuessWithSegmentFootholds(const planner::Trajectory
   return v;
 }
 
+void reusePreviousPlan(const planner::TrajectoryProblem& problem, const planner::Solution& previous, double shift,
+                       std::vector<double>* guess) {
+  const planner::ProblemLayout& L = *problem.layout();
+  if (static_cast<int>(guess->size()) != L.num_variables)
+    throw std::invalid_argument("reusePreviousPlan: guess size differs from the problem's");
+  if (!previous.valid() || !(shift >= 0.0) || shift >= previous.horizon()) return;
+  std::vector<double>& v = *guess;
+  const std::vector<double> decoded = v;
+  const auto get = [&](const std::vector<double>& src, int k, int comp) {
+    return Vec3(src[static_cast<std::size_t>(L.baseVar(k, comp))], src[static_cast<std::size_t>(L.baseVar(k, comp + 1))],
+                src[static_cast<std::size_t>(L.baseVar(k, comp + 2))]);
+  };
+  const auto put = [&](int k, int comp, const Vec3& a) {
+    for (int d = 0; d < 3; ++d) v[static_cast<std::size_t>(L.baseVar(k, comp + d))] = a[d];
+  };
+  const int N = L.num_base_nodes - 1;
+  const double dt = L.horizon / N;
+  const double yaw0 = problem.task().start.euler[2];
+  int last = 0;
+  for (int k = 1; k <= N; ++k) {
+    const double tau = shift + k * dt;
+    if (tau > previous.horizon() + 1e-9) break;
+    const planner::PlanSample s = previous.sample(std::min(tau, previous.horizon()));
+    Vec3 e = s.base_euler;
+    e[2] = yaw0 + wrapAngle(e[2] - yaw0);
+    put(k, bv::kPos, s.base_position);
+    put(k, bv::kVel, s.base_linear_velocity);
+    put(k, bv::kEuler, e);
+    put(k, bv::kEulerRate, planner::euler::rateMatrix<double>(e).lu().solve(s.base_angular_velocity));
+    last = k;
+  }
+  if (last == 0) return;
+  // After the previous plan's end: constant-acceleration extrapolation of its last state. Then a
+  // quintic correction over the last kBlendWindow seconds (zero value, rate and second derivative
+  // where it starts) brings the end to the decoded segment's final pose and rate, the goal the
+  // task was given. (The decoded interior has millimetre errors that are m/s^2 in the
+  // acceleration rows; the previous plan's part is already feasible.)
+  constexpr double kBlendWindow = 0.6;
+  const planner::PlanSample seam = previous.sample(std::min(shift + last * dt, previous.horizon()));
+  const Vec3 a_lin = seam.base_linear_acceleration;
+  Vec3 a_eul = Vec3::Zero();
+  {
+    const Vec3 e0 = get(v, last, bv::kEuler), ed0 = get(v, last, bv::kEulerRate);
+    a_eul = planner::euler::rateMatrix<double>(e0).lu().solve(
+        seam.base_angular_acceleration - planner::euler::rateMatrixDot<double>(e0, ed0) * ed0);
+  }
+  for (int group : {bv::kPos, bv::kEuler}) {
+    const Vec3 p0 = get(v, last, group), r0 = get(v, last, group + 3);
+    const Vec3 acc = group == bv::kPos ? a_lin : a_eul;
+    for (int k = last + 1; k <= N; ++k) {
+      const double t = (k - last) * dt;
+      put(k, group, p0 + r0 * t + 0.5 * acc * t * t);
+      put(k, group + 3, r0 + acc * t);
+    }
+    const Vec3 dp = get(decoded, N, group) - get(v, N, group), dr = get(decoded, N, group + 3) - get(v, N, group + 3);
+    const double W = std::min(kBlendWindow, L.horizon);
+    for (int k = 1; k <= N; ++k) {
+      const double s = (k * dt - (L.horizon - W)) / W;  // 0 where the blend starts, 1 at the end
+      if (s <= 0.0) continue;
+      // Quintic basis with zero value, rate, second derivative at s = 0 and (value, rate, 0) at s = 1.
+      const double s2 = s * s, s3 = s2 * s;
+      const double g0 = s3 * (10.0 - 15.0 * s + 6.0 * s2), g1 = s3 * (-4.0 + 7.0 * s - 3.0 * s2);
+      const double dg0 = s2 * (30.0 - 60.0 * s + 30.0 * s2) / W, dg1 = s2 * (-12.0 + 28.0 * s - 15.0 * s2) / W;
+      put(k, group, get(v, k, group) + g0 * dp + g1 * W * dr);
+      put(k, group + 3, get(v, k, group + 3) + dg0 * dp + dg1 * W * dr);
+    }
+  }
+  // Feet: the previous plan's next swing where it is the new problem's first swing.
+  const planner::ProblemLayout& P = previous.layout();
+  const std::vector<double>& pv = previous.variables();
+  for (int i = 0; i < planner::kNumFeet; ++i) {
+    const planner::FootLayout& f = L.feet[static_cast<std::size_t>(i)];
+    const planner::FootSchedule sp = previous.schedule(i);
+    const bool before_swing = (sp.starts_in_swing && shift < sp.window_start) || shift < sp.lift_off;
+    if (!before_swing) continue;
+    const double st1 = (sp.lift_off - shift) - f.t_start, sw = sp.touchdown - sp.lift_off;
+    const double st2 = L.horizon - (sp.touchdown - shift);
+    if (!(st1 >= L.params.min_stance && st2 >= L.params.min_stance)) continue;
+    // Only where the problem's contact timing is that plan's (else the durations would be
+    // clipped into another duration window and the base would not match the contacts).
+    if (std::abs(st1 - f.nominal_stance1) > 0.03 || std::abs(sw - f.nominal_swing) > L.params.duration_window) continue;
+    double* b = v.data() + f.offset;
+    const int po = P.feet[static_cast<std::size_t>(i)].offset;
+    b[fv::kStance1Duration] = st1;
+    b[fv::kSwingDuration] = sw;
+    for (int d = 0; d < 3; ++d) {
+      b[fv::kApexPos + d] = pv[static_cast<std::size_t>(po + fv::kApexPos + d)];
+      b[fv::kStance2Pos + d] = sp.stance2[d];
+    }
+    for (int d = 0; d < 2; ++d) b[fv::kApexVelXY + d] = pv[static_cast<std::size_t>(po + fv::kApexVelXY + d)];
+    b[fv::kTouchdownVz] = pv[static_cast<std::size_t>(po + fv::kTouchdownVz)];
+  }
+  // Forces at the nodes whose time the previous plan covers with the foot in contact.
+  const double mg = L.model.mass * L.model.gravity;
+  for (int i = 0; i < planner::kNumFeet; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    const planner::FootLayout& f = L.feet[ui];
+    const double* params = v.data() + f.offset;
+    for (int j = 0; j < f.force.numPhases(); ++j) {
+      const auto& phase = f.force.phase(j);
+      if (!phase.contact || phase.polys.empty()) continue;
+      const double t0 = f.force.phaseStart(params, j), dur = f.force.phaseDuration(params, j);
+      const double n = static_cast<double>(phase.polys.size());
+      for (std::size_t p = 0; p < phase.polys.size(); ++p) {
+        for (int end = 0; end < 2; ++end) {
+          const spline::SplineNode& node = f.force.node(phase.polys[p][static_cast<std::size_t>(end)]);
+          const double tau = t0 + (static_cast<double>(p) + end) * dur / n + shift;
+          const double h = 1e-4;
+          if (tau - h < 0.0 || tau + h > previous.horizon()) continue;
+          const planner::PlanSample s = previous.sample(tau);
+          if (!s.contact[ui] || !previous.sample(tau - h).contact[ui] || !previous.sample(tau + h).contact[ui]) continue;
+          const Vec3 fval = s.foot_force[ui] / mg;
+          const Vec3 fdot = (previous.sample(tau + h).foot_force[ui] - previous.sample(tau - h).foot_force[ui]) / (2.0 * h * mg);
+          for (int c = 0; c < 3; ++c) {
+            if (node.value_param[static_cast<std::size_t>(c)] != spline::kConstant)
+              v[static_cast<std::size_t>(f.offset + node.value_param[static_cast<std::size_t>(c)])] = fval[c];
+            if (node.deriv_param[static_cast<std::size_t>(c)] != spline::kConstant)
+              v[static_cast<std::size_t>(f.offset + node.deriv_param[static_cast<std::size_t>(c)])] = fdot[c];
+          }
+        }
+      }
+    }
+  }
+}
+
 std::unique_ptr<TrajectoryInitializer> makeInitializer(const InitializerConfig& config) {
   if (config.type == "heuristic") return std::make_unique<HeuristicInitializer>();
   if (config.type == "lmtr") {

@@ -241,6 +241,54 @@ planner::GaitTiming segmentGait(const Eigen::Ref<const Eigen::VectorXd>& tau, co
   return g;
 }
 
+int repairGaitOverlaps(planner::Task* task, double double_support) {
+  const double H = task->horizon;
+  const planner::GaitTiming& g = task->gait;
+  const double swing = (1.0 - g.duty_factor) * (1.0 - g.cycle_factor) * H;
+  std::array<double, planner::kNumFeet> fixed_end{}, lift{};
+  std::array<int, planner::kNumFeet> order{};
+  for (int i = 0; i < planner::kNumFeet; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    const planner::FootState& f = task->feet[ui];
+    fixed_end[ui] = f.phase == planner::FootPhase::kSwing ? std::max(0.0, f.swing_duration - f.time_in_phase) : 0.0;
+    lift[ui] = g.offsets[ui] * H;
+    order[ui] = i;
+  }
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return lift[static_cast<std::size_t>(a)] < lift[static_cast<std::size_t>(b)]; });
+  // Air intervals of each foot within the horizon: the swing in flight at t = 0, the first swing.
+  const auto overlaps = [](double a0, double a1, double b0, double b1) { return a0 < b1 && b0 < a1; };
+  int moved = 0;
+  std::array<bool, planner::kNumFeet> placed{};
+  for (int i : order) {
+    const auto ui = static_cast<std::size_t>(i);
+    bool was_moved = false;
+    for (int pass = 0; pass < 2 * planner::kNumFeet; ++pass) {
+      const double l0 = lift[ui], l1 = l0 + swing;
+      int on_ground = 0;
+      double next = 0.99 * H;  // the earliest landing (plus double support) that may free the swing
+      for (int j = 0; j < planner::kNumFeet; ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        if (j == i) continue;
+        bool air = overlaps(l0, l1, 0.0, fixed_end[uj]);
+        double end = fixed_end[uj];
+        if (placed[uj] && overlaps(l0, l1, lift[uj], lift[uj] + swing)) {
+          air = true;
+          end = std::max(end, lift[uj] + swing);
+        }
+        if (air) next = std::min(next, end + double_support);
+        else ++on_ground;
+      }
+      if (on_ground >= 2 || next <= l0) break;
+      lift[ui] = next;
+      was_moved = true;
+    }
+    moved += was_moved ? 1 : 0;
+    placed[ui] = true;
+    task->gait.offsets[ui] = lift[ui] / H;
+  }
+  return moved;
+}
+
 planner::Task shiftedTask(const planner::Solution& solution, double t, const planner::Task& previous) {
   if (!(t >= 0.0 && t <= solution.horizon())) throw std::invalid_argument("shiftedTask: t outside the solution's horizon");
   const planner::PlanSample s = solution.sample(t);

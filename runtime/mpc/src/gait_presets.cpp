@@ -28,11 +28,17 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     p.max_iterations = 50;
   }
   if (gait == scenario::Gait::Lmtr) {
-    // LMTR (paper Sec. IV-B.b): the trot's 1.2 s segment layout (the model's tau), faster goals
-    // and few refinement iterations because the decoded guess is near-optimal.
-    p.rate_hz = 5.0;
+    // LMTR (paper Sec. IV-B.b: 1.2 s horizons replanned at 2-3.3 Hz, 0.7 m/s). The model's tau is
+    // the 1.2 s segment. Timing of the expert data: swings at the 0.2 s minimum, stances about
+    // 0.6 s (a 0.8 s cycle, duty 0.75); mpc::nextTask continues lift-offs with this stance time.
+    // Measured with stride_lmtr_replay (nominal tracking): 2.5 Hz with 30 iterations keeps plans
+    // accepted where 5 Hz with 10 fails most cycles (30 x ~8 ms fits the 0.4 s period).
+    p.rate_hz = 2.5;
+    p.gait.horizon = 1.2;
+    p.gait.timing.duty_factor = 0.75;
+    p.gait.timing.cycle_factor = 1.0 / 3.0;
     p.max_speed_mps = 0.7;
-    p.max_iterations = 10;
+    p.max_iterations = 30;
   }
   if (rate_hz > 0.0) p.rate_hz = rate_hz;
   return p;

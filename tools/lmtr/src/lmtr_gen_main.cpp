@@ -3,7 +3,8 @@
 // receding-horizon pairs {x, tau} into a sharded dataset (core/lmtr/README.md).
 //
 //   stride_lmtr_gen --kind flat|terrain --out DIR --tasks N [--seed S] [--segments K]
-//                   [--max-iter N] [--jobs J | --shard i --of N | --finalize --of N] [--quiet]
+//                   [--max-iter N] [--speed-min V] [--speed-max V] [--replan-period S] [--gamma-lead S]
+//                   [--lateral-max M] [--yaw-max-deg D] [--jobs J | --shard i --of N | --finalize --of N] [--quiet]
 
 #include <stride/lmtr_tools/expert.hpp>
 #include <stride/lmtr_tools/shard_pool.hpp>
@@ -32,14 +33,26 @@ int main(int argc, char** argv) {
       else if (a == "--seed") o.seed = std::stoull(v);
       else if (a == "--segments") o.segments = std::stoi(v);
       else if (a == "--max-iter") o.max_iterations = std::stoi(v);
+      else if (a == "--speed-min") o.speed_min = std::stod(v);
+      else if (a == "--speed-max") o.speed_max = std::stod(v);
+      else if (a == "--replan-period") o.replan_period = std::stod(v);
+      else if (a == "--gamma-lead") o.gamma_lead = std::stod(v);
+      else if (a == "--lateral-max") o.lateral_max = std::stod(v);
+      else if (a == "--yaw-max-deg") o.yaw_max_deg = std::stod(v);
       else throw std::invalid_argument("unknown option '" + a + "'");
       tool_args.push_back(a);
       tool_args.push_back(v);
     }
     if (o.segments < 1 || o.max_iterations < 1) throw std::invalid_argument("--segments and --max-iter must be >= 1");
+    if (!(o.speed_min > 0.0 && o.speed_max >= o.speed_min)) throw std::invalid_argument("need 0 < --speed-min <= --speed-max");
+    if (!(o.replan_period > 0.0 && o.replan_period < lmtr::kSegmentHorizon))
+      throw std::invalid_argument("--replan-period must be in (0, 1.2) s");
+    if (!(o.gamma_lead >= lmtr::kSegmentHorizon)) throw std::invalid_argument("--gamma-lead must be >= 1.2 s");
+    if (!(o.lateral_max >= 0.0 && o.yaw_max_deg >= 0.0)) throw std::invalid_argument("--lateral-max and --yaw-max-deg must be >= 0");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "stride_lmtr_gen: %s\nusage: stride_lmtr_gen --kind flat|terrain --out DIR --tasks N "
-                         "[--seed S] [--segments K] [--max-iter N] [--jobs J | --shard i --of N | --finalize --of N]\n",
+                         "[--seed S] [--segments K] [--max-iter N] [--speed-min V] [--speed-max V] [--replan-period S]\n"
+                         "       [--gamma-lead S] [--lateral-max M] [--yaw-max-deg D] [--jobs J | --shard i --of N | --finalize --of N]\n",
                  e.what());
     return 2;
   }

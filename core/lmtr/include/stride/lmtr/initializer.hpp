@@ -120,6 +120,18 @@ void makeBaseC2(const planner::ProblemLayout& layout, std::vector<double>* guess
 // here); 1e-3 was measured to be a good compromise.
 void fitForcesToDynamics(const planner::TrajectoryProblem& problem, std::vector<double>* guess, double ridge = 1e-3);
 
+// Receding-horizon reuse of the previous plan inside a decoded guess (the MPC at a few Hz: most of
+// the new horizon is the previous plan's, already feasible). `previous` is that plan's solution,
+// `shift` the new problem's t = 0 in its time. Base nodes the previous plan covers take its values,
+// later ones extrapolate its last state at constant acceleration, and a quintic over the last
+// 0.6 s (C2 where it starts) brings the end to the decoded final pose and rate (the task's goal:
+// LMTR's mid-motion final state). Feet whose current stance is the previous plan's stance before
+// its next swing, and whose swing lands within the new horizon, keep that lift-off, swing and
+// landing; force nodes whose time the previous plan covers with the foot in contact take its
+// forces. Everything else stays decoded. Call projectOntoInitialState afterwards.
+void reusePreviousPlan(const planner::TrajectoryProblem& problem, const planner::Solution& previous, double shift,
+                       std::vector<double>* guess);
+
 struct InitializerConfig {
   std::string type = "heuristic";  // "heuristic" | "lmtr"
   std::string lmtr_model;          // model file, for "lmtr"

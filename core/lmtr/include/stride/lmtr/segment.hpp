@@ -97,6 +97,13 @@ planner::Goal segmentGoal(const Eigen::Ref<const Eigen::VectorXd>& tau, const Re
 planner::GaitTiming segmentGait(const Eigen::Ref<const Eigen::VectorXd>& tau, const planner::Task& task,
                                 const planner::GaitTiming& base);
 
+// Delays lift-offs of `task.gait` (in place) so that every foot's first swing in the horizon has
+// at least two other feet on the ground throughout (a decoded timing, or one continued from an
+// earlier plan, can otherwise schedule a flight phase the forces cannot carry), with at least
+// `double_support` s between a touchdown and a lift-off it had to wait for. Feet are taken in
+// order of lift-off; the earliest keep theirs. Returns the number of lift-offs moved.
+int repairGaitOverlaps(planner::Task* task, double double_support = 0.05);
+
 // The receding-horizon task that follows `solution` after `t` seconds, if it were tracked
 // exactly: base state and each foot's phase, time in phase (and for a swing, its position,
 // velocity, remaining duration, landing point) sampled from the solution. Terrain, horizon and

@@ -266,7 +266,7 @@ class TrajectoryWriter {
 class DepthPublisher {
  public:
   DepthPublisher(const Simulator& sim, lcm::LCM* lcm, std::uint64_t seed, bool noisy, bool async)
-      : sim_(sim), lcm_(lcm) {
+      : sim_(sim), lcm_(lcm), faults_(sim.scenario().faults) {
     for (auto config : {stride::sim::frontDepthSensor(), stride::sim::rearDepthSensor()}) {
       if (!noisy) {
         config.noise_per_m2 = 0.0;
@@ -323,6 +323,8 @@ class DepthPublisher {
   }
 
   std::int64_t published() const { return published_.load(); }
+  std::int64_t dropped() const { return dropped_.load(); }
+  std::int64_t offsetFrames() const { return offset_frames_.load(); }
   std::int64_t skipped() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return skipped_;
@@ -346,7 +348,24 @@ class DepthPublisher {
   }
 
   void captureAndPublish(size_t k, const mjData* d, std::int64_t utime) {
+    // Fault injection: no frames at all inside a dropout window (the sensor or its link is down).
+    const double t = static_cast<double>(utime) * 1e-6;
+    for (const auto& w : faults_.depth_dropouts)
+      if (w.contains(t)) {
+        ++dropped_;
+        return;
+      }
     sensors_[k].capture(sim_.model().model(), const_cast<mjData*>(d), sim_.model().index(), &frame_);
+    if (faults_.terrain_offset_m != 0.0) {
+      // Perceived terrain = true terrain + offset: every point moved by the world-z offset,
+      // expressed in the sensor frame (the published pose stays the true one).
+      const Eigen::Vector3d shift =
+          frame_.sensor_orientation.conjugate() * Eigen::Vector3d(0.0, 0.0, faults_.terrain_offset_m);
+      const Eigen::Vector3f shift_f = shift.cast<float>();
+      for (auto& p : frame_.points)
+        if (std::isfinite(p.x())) p += shift_f;
+      ++offset_frames_;
+    }
     stride_lcm::depth_points_t& m = msg_[k];
     m.utime = utime;
     m.seq = seq_[k]++;
@@ -376,6 +395,8 @@ class DepthPublisher {
   stride::sim::DepthFrame frame_;
   double rate_hz_ = 6.0;
   std::atomic<std::int64_t> published_{0};
+  const stride::scenario::Faults& faults_;
+  std::atomic<std::int64_t> dropped_{0}, offset_frames_{0};
   // Realtime worker.
   stride::robot::MjDataPtr snapshot_;
   std::thread worker_;
@@ -441,6 +462,13 @@ int main(int argc, char** argv) {
     if (args.debug_disable_watchdog || args.debug_freeze_seq || args.debug_accept_any_command)
       std::cerr << "stride_sim: WARNING: a --debug-* switch breaks the HAL contract on purpose\n";
     Simulator sim(description, scenario, options);
+    const stride::scenario::Faults& faults = scenario.faults;
+    const int delay_ticks = static_cast<int>(std::lround(faults.command_delay_ms * 1e-3 / sim.period()));
+    sim.setCommandDelayTicks(delay_ticks);
+    // One draw per tick in tick order: the same states are dropped on every run of a scenario.
+    stride::scenario::Rng drop_rng(faults.seed * 0x9E3779B97F4A7C15ull + 0x5eed);
+    std::int64_t states_dropped = 0;
+    bool current_dropped = false;
     if (!args.save_xml.empty()) {
       std::ofstream xml(args.save_xml);
       if (!(xml << sim.model().xml())) throw std::runtime_error("cannot write --save-xml " + args.save_xml);
@@ -488,7 +516,11 @@ int main(int argc, char** argv) {
     // Depth of tick n goes out before state n: a runtime that fuses on state time has it in time.
     auto publishState = [&]() {
       if (depth) depth->publishIfDue();
-      if (args.debug_freeze_seq) {
+      // Fault injection: a dropped state is not published (state 0 always is: the handshake).
+      current_dropped = faults.state_drop > 0.0 && sim.seq() > 0 && drop_rng.uniform01() < faults.state_drop;
+      if (current_dropped) {
+        ++states_dropped;
+      } else if (args.debug_freeze_seq) {
         stride_lcm::robot_state_t frozen = sim.state();
         frozen.seq = 0;
         lcm.publish(stride_lcm::channels::kState, &frozen);
@@ -508,6 +540,15 @@ int main(int argc, char** argv) {
         if (args.stop_on_fall && sim.fall().fell) { stop_reason = "fell"; break; }
         inbox.min_state_seq = inbox.max_state_seq = sim.seq();
         inbox.accepted_now = false;
+        if (current_dropped) {
+          // Nobody can answer a state that never arrived: the drive keeps the last command for
+          // this tick (no watchdog trip), like a lost datagram on a robot.
+          if (sim.dampingHeld()) ++damping_ticks;
+          first = false;
+          sim.tick();
+          publishState();
+          continue;
+        }
         const auto wait_start = SteadyClock::now();
         // A peer that went silent is not waited for at full length on every tick.
         const double timeout = first     ? args.startup_timeout_s
@@ -624,6 +665,19 @@ int main(int argc, char** argv) {
     j["depth_skipped"] = depth_skipped;
     if (renderer) j["render_backend"] = renderer->backend();
     j["trajectory_digest"] = hex64(sim.digest());
+    // What the scenario's faults block injected (solver failures are the MPC runtime's).
+    j["faults"] = {{"enabled", faults.enabled},
+                   {"state_drop", faults.state_drop},
+                   {"states_dropped", states_dropped},
+                   {"states_total", sim.seq() + 1},
+                   {"command_delay_ms", faults.command_delay_ms},
+                   {"command_delay_ticks", delay_ticks},
+                   {"commands_delayed", sim.commandsDelayed()},
+                   {"depth_dropout_windows", faults.depth_dropouts.size()},
+                   {"depth_frames_dropped", depth ? depth->dropped() : 0},
+                   {"terrain_offset_m", faults.terrain_offset_m},
+                   {"depth_frames_offset", depth ? depth->offsetFrames() : 0},
+                   {"solver_failures_scheduled", faults.solver_failures.size()}};
     std::cout << j.dump() << std::endl;
     return 0;
   } catch (const std::exception& e) {

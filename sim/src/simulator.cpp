@@ -156,9 +156,13 @@ CommandVerdict Simulator::accept(const stride_lcm::joint_command_t& c, std::int6
                                  std::int64_t max_state_seq) {
   const CommandVerdict v = validate(c, min_state_seq, max_state_seq);
   if (v != CommandVerdict::Accepted) return v;
-  cmd_ = c;
   last_cmd_seq_ = c.seq;
   has_cmd_seq_ = true;
+  if (delay_ticks_ > 0) {
+    delayed_.push_back(c);
+    return v;
+  }
+  cmd_ = c;
   damping_ = c.mode == stride_lcm::joint_command_t::MODE_DAMPING;
   return v;
 }
@@ -211,6 +215,17 @@ void Simulator::updateActiveTerrain() {
 }
 
 void Simulator::tick() {
+  // Delayed commands that are due now: the newest of them is applied.
+  bool matured = false;
+  while (!delayed_.empty() && delayed_.front().state_seq <= seq_ - delay_ticks_) {
+    cmd_ = delayed_.front();
+    delayed_.pop_front();
+    matured = true;
+  }
+  if (matured) {
+    damping_ = cmd_.mode == stride_lcm::joint_command_t::MODE_DAMPING;
+    ++commands_delayed_;
+  }
   updateActiveTerrain();
   const mjModel* m = model_.model();
   const double dt = m->opt.timestep;

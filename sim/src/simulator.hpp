@@ -10,6 +10,7 @@
 #include <stride_lcm/robot_state_t.hpp>
 
 #include <array>
+#include <deque>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -69,6 +70,11 @@ class Simulator {
                         std::int64_t max_state_seq);
   // The command for the next tick: joint damping (watchdog or MODE_DAMPING).
   void holdDamping();
+  // Fault injection (scenario faults.command_delay_ms): an accepted command answering state n
+  // takes effect at the first tick from state n + ticks on (0: at once). Deterministic in lockstep.
+  void setCommandDelayTicks(int ticks) { delay_ticks_ = ticks; }
+  int commandDelayTicks() const { return delay_ticks_; }
+  std::int64_t commandsDelayed() const { return commands_delayed_; }
 
   // Advances one control tick with the held command (or damping); seq and sim time advance.
   void tick();
@@ -110,6 +116,9 @@ class Simulator {
   bool has_cmd_seq_ = false;
   stride_lcm::joint_command_t cmd_{};
   bool damping_ = true;
+  int delay_ticks_ = 0;
+  std::deque<stride_lcm::joint_command_t> delayed_;
+  std::int64_t commands_delayed_ = 0;
   robot::JointVector tau_ = robot::JointVector::Zero();
   std::vector<bool> push_started_;
   struct TerrainFootprint {

@@ -262,3 +262,46 @@ TEST(ScenarioErrors, SyntaxAndFileErrors) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/x.yaml"), std::string::npos);
   }
 }
+
+TEST(ScenarioFaults, TheFaultsBlockParses) {
+  const Scenario none = parseScenario(kMinimal);
+  EXPECT_FALSE(none.faults.enabled);
+  EXPECT_EQ(none.faults.state_drop, 0.0);
+  const Scenario s = parseScenario(std::string(kMinimal) +
+                                   "noise: {seed: 9}\n"
+                                   "faults:\n"
+                                   "  state_drop: 0.05\n"
+                                   "  command_delay_ms: 20\n"
+                                   "  depth_dropouts: [{start_s: 4.0, duration_s: 2.0}, {start_s: 9, duration_s: 0.5}]\n"
+                                   "  terrain_offset_m: -0.05\n"
+                                   "  solver_failures: [{start_s: 6.0, cycles: 3}]\n");
+  const Faults& f = s.faults;
+  EXPECT_TRUE(f.enabled);
+  EXPECT_EQ(f.seed, 9u) << "the noise seed by default";
+  EXPECT_DOUBLE_EQ(f.state_drop, 0.05);
+  EXPECT_DOUBLE_EQ(f.command_delay_ms, 20.0);
+  ASSERT_EQ(f.depth_dropouts.size(), 2u);
+  EXPECT_DOUBLE_EQ(f.depth_dropouts[0].start_s, 4.0);
+  EXPECT_TRUE(f.depth_dropouts[0].contains(5.99));
+  EXPECT_FALSE(f.depth_dropouts[0].contains(6.0));
+  EXPECT_FALSE(f.depth_dropouts[0].contains(3.99));
+  EXPECT_DOUBLE_EQ(f.terrain_offset_m, -0.05);
+  ASSERT_EQ(f.solver_failures.size(), 1u);
+  EXPECT_DOUBLE_EQ(f.solver_failures[0].start_s, 6.0);
+  EXPECT_EQ(f.solver_failures[0].cycles, 3);
+  EXPECT_EQ(parseScenario(std::string(kMinimal) + "faults: {seed: 4, state_drop: 0.1}\n").faults.seed, 4u);
+}
+
+TEST(ScenarioFaults, BadFaultsNameTheKey) {
+  expectError(std::string(kMinimal) + "faults: {drops: 0.1}\n", {"faults.drops", "unknown key"});
+  expectError(std::string(kMinimal) + "faults: {state_drop: 0.9}\n", {"faults.state_drop", "out of range"});
+  expectError(std::string(kMinimal) + "faults: {command_delay_ms: -1}\n", {"faults.command_delay_ms"});
+  expectError(std::string(kMinimal) + "faults: {terrain_offset_m: 1.0}\n", {"faults.terrain_offset_m"});
+  expectError(std::string(kMinimal) + "faults: {depth_dropouts: [{start_s: 1}]}\n",
+              {"faults.depth_dropouts[0].duration_s", "required"});
+  expectError(std::string(kMinimal) + "faults: {depth_dropouts: {start_s: 1}}\n", {"faults.depth_dropouts", "list"});
+  expectError(std::string(kMinimal) + "faults: {solver_failures: [{start_s: 1, cycles: 0}]}\n",
+              {"faults.solver_failures[0].cycles", "out of range"});
+  expectError(std::string(kMinimal) + "faults: {solver_failures: [{start_s: 1, cycles: 2.5}]}\n",
+              {"faults.solver_failures[0].cycles", "integer"});
+}

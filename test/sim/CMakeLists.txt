@@ -23,3 +23,9 @@ stride_add_gtest(test_hal_conformance LABEL sil TIMEOUT 120
   SOURCES test_hal_conformance.cpp
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_hal_conformance stride_sim stride_hal_check)
+
+# The sim side of the scenario's faults block (drops, delay, depth dropouts, terrain offset).
+stride_add_gtest(test_sim_faults LABEL sil TIMEOUT 120
+  SOURCES test_sim_faults.cpp
+  LIBS stride_robot stride_lcm_types nlohmann_json::nlohmann_json Eigen3::Eigen)
+add_dependencies(test_sim_faults stride_sim)

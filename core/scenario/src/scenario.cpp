@@ -261,7 +261,7 @@ Scenario parseRoot(const Ctx& c, const YAML::Node& root) {
   if (!root.IsDefined() || root.IsNull()) c.fail(root, "", "empty scenario");
   c.checkKeys(root, "",
               {"name", "description", "duration_s", "gait", "mpc_hz", "start", "goal", "waypoints", "terrain", "pushes",
-               "noise", "base_motion"});
+               "noise", "base_motion", "faults"});
   Scenario s;
   s.source = c.source;
   s.name = c.string(root, "", "name", std::nullopt);
@@ -355,6 +355,42 @@ Scenario parseRoot(const Ctx& c, const YAML::Node& root) {
     m.freq_hz = c.number(b, "base_motion", "freq_hz", 0.5, 0.0, 20.0, true);
     m.start_s = c.number(b, "base_motion", "start_s", 0.0, 0.0);
     m.duration_s = c.number(b, "base_motion", "duration_s", 0.0, 0.0);
+  }
+  if (root["faults"].IsDefined()) {
+    const YAML::Node f = root["faults"];
+    c.checkKeys(f, "faults",
+                {"seed", "state_drop", "command_delay_ms", "depth_dropouts", "terrain_offset_m", "solver_failures"});
+    Faults& x = s.faults;
+    x.enabled = true;
+    x.seed = static_cast<std::uint64_t>(c.integer(f, "faults", "seed", static_cast<std::int64_t>(s.noise.seed), 0,
+                                                  std::numeric_limits<std::int64_t>::max()));
+    x.state_drop = c.number(f, "faults", "state_drop", 0.0, 0.0, 0.5);
+    x.command_delay_ms = c.number(f, "faults", "command_delay_ms", 0.0, 0.0, 200.0);
+    x.terrain_offset_m = c.number(f, "faults", "terrain_offset_m", 0.0, -0.3, 0.3);
+    if (f["depth_dropouts"].IsDefined()) {
+      const YAML::Node d = f["depth_dropouts"];
+      if (!d.IsSequence()) c.fail(d, "faults.depth_dropouts", "must be a list of {start_s, duration_s}");
+      for (size_t i = 0; i < d.size(); ++i) {
+        const std::string path = "faults.depth_dropouts[" + std::to_string(i) + "]";
+        c.checkKeys(d[i], path, {"start_s", "duration_s"});
+        TimeWindow w;
+        w.start_s = c.number(d[i], path, "start_s", std::nullopt, 0.0);
+        w.duration_s = c.number(d[i], path, "duration_s", std::nullopt, 0.0, 1e6, true);
+        x.depth_dropouts.push_back(w);
+      }
+    }
+    if (f["solver_failures"].IsDefined()) {
+      const YAML::Node d = f["solver_failures"];
+      if (!d.IsSequence()) c.fail(d, "faults.solver_failures", "must be a list of {start_s, cycles}");
+      for (size_t i = 0; i < d.size(); ++i) {
+        const std::string path = "faults.solver_failures[" + std::to_string(i) + "]";
+        c.checkKeys(d[i], path, {"start_s", "cycles"});
+        SolverFailure sf;
+        sf.start_s = c.number(d[i], path, "start_s", std::nullopt, 0.0);
+        sf.cycles = static_cast<int>(c.integer(d[i], path, "cycles", std::nullopt, 1, 1000000));
+        x.solver_failures.push_back(sf);
+      }
+    }
   }
   return s;
 }

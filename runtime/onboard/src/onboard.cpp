@@ -58,7 +58,8 @@ std::string runOnboard(const OnboardConfig& config) {
   else clock = std::make_unique<SteadyClock>();
 
   FrameCheckOptions checks;
-  checks.strict_sequence = config.lockstep;
+  // Lockstep: seq n + 1 after n, unless the scenario drops states on purpose (then gaps are normal).
+  checks.strict_sequence = config.lockstep && config.scenario.faults.state_drop == 0.0;
   LcmHal hal(config.lcm_url, checks, clock.get());
 
   wbc::WholeBodyController controller(description, wbc::ControllerModel::build(description), config.gains,

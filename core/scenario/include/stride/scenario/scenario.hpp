@@ -88,6 +88,32 @@ struct BaseMotion {
   double duration_s = 0.0;
 };
 
+// A window of sim time [start_s, start_s + duration_s).
+struct TimeWindow {
+  double start_s = 0.0;
+  double duration_s = 0.0;
+  bool contains(double t) const { return t >= start_s && t < start_s + duration_s; }
+};
+
+// Forced MPC solver failures: the `cycles` MPC cycles due at or after start_s fail (the runtime
+// keeps the previous plan: the paper's fallback). Parsed here; applied by the MPC runtime.
+struct SolverFailure {
+  double start_s = 0.0;
+  int cycles = 1;
+};
+
+// Fault injection (`faults:`). Sim side: state drops, command delay, depth dropouts, terrain
+// offset; MPC side: solver failures. Absent keys inject nothing.
+struct Faults {
+  bool enabled = false;                     // a faults block is present
+  std::uint64_t seed = 0;                   // draws of the state drops (default: noise.seed)
+  double state_drop = 0.0;                  // fraction of robot_state_t not delivered [0, 0.5]
+  double command_delay_ms = 0.0;            // a command takes effect this much later [0, 200]
+  std::vector<TimeWindow> depth_dropouts;   // no depth frames in these windows of sim time
+  double terrain_offset_m = 0.0;            // perceived terrain = true terrain + this (depth shifted)
+  std::vector<SolverFailure> solver_failures;
+};
+
 struct Scenario {
   std::string source;  // file path or "<string>"
   std::string name;
@@ -102,6 +128,7 @@ struct Scenario {
   std::vector<Push> pushes;
   Noise noise;
   BaseMotion base_motion;
+  Faults faults;
 };
 
 // The goal in force at sim time t: `goal` if given; with waypoints, the first one whose at_s is

@@ -1,6 +1,15 @@
+# The KKT solver Ipopt loads through its HSL loader must be a shared object (kkt_ldl.hpp).
+find_path(STRIDE_AMD_INCLUDE_DIR amd.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(STRIDE_AMD_LIBRARY amd REQUIRED)
+add_library(stride_kkt_ldl SHARED src/kkt_ldl.cpp)
+target_include_directories(stride_kkt_ldl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${STRIDE_AMD_INCLUDE_DIR})
+target_link_libraries(stride_kkt_ldl PRIVATE ${STRIDE_AMD_LIBRARY})
+stride_target_warnings(stride_kkt_ldl)
+
 add_library(stride_planner src/task.cpp src/problem.cpp src/solution.cpp src/ipopt_solver.cpp)
 target_include_directories(stride_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(stride_planner PUBLIC stride_spline stride_terrain Eigen3::Eigen PRIVATE PkgConfig::IPOPT)
+target_link_libraries(stride_planner PUBLIC stride_spline stride_terrain Eigen3::Eigen stride_kkt_ldl
+                      PRIVATE PkgConfig::IPOPT ${CMAKE_DL_LIBS})
 stride_target_warnings(stride_planner)
 
 # The bridge from the robot description, only where the robot library exists.

@@ -22,7 +22,8 @@ inline std::string casePath(const std::string& name) {
 }
 
 inline const std::vector<std::string>& caseNames() {
-  static const std::vector<std::string> n = {"trot_1.2s_flat", "walk_3s_flat", "trot_midswing_flat", "trot_step_up_box"};
+  static const std::vector<std::string> n = {"trot_1.2s_flat",     "trot_1.0s_flat",     "walk_3.0s_flat",
+                                             "trot_2.4s_step_0.2m", "trot_midswing_flat", "trot_step_up_box"};
   return n;
 }
 

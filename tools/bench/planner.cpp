@@ -1,5 +1,6 @@
 // stride_bench planner [--case NAME] [--runs N] [--max-iter N] [--lbfgs|--exact-hessian]
-//                      [--param name=value]... [--ipopt name=value]... [--cases-dir DIR] --json
+//                      [--linear-solver ldl|mumps] [--param name=value]... [--ipopt name=value]...
+//                      [--cases-dir DIR] --json
 // Solves each benchmark task from its naive guess N times (a fresh Ipopt application every
 // solve) and prints one JSON object per case: wall-time statistics, problem size, iterations,
 // convergence, final cost and primal infeasibility, and physics checks at 10x the constraint rate.
@@ -58,6 +59,7 @@ int runPlanner(int argc, char** argv) {
       else if (a == "--lbfgs") base_opt.exact_hessian = false;
       else if (a == "--exact-hessian") base_opt.exact_hessian = true;
       else if (a == "--cases-dir") dir = next();
+      else if (a == "--linear-solver") base_opt.linear_solver = next();
       else if (a == "--param") {
         const auto p = kv(next());
         tools::setPlannerParam(params, p.first, std::stod(p.second));
@@ -71,7 +73,9 @@ int runPlanner(int argc, char** argv) {
   }
   if (!json) std::cerr << "stride_bench planner: printing JSON lines (--json is the only format)\n";
   if (cases.empty())
-    for (const char* c : {"trot_1.2s_flat", "walk_3s_flat", "trot_midswing_flat", "trot_step_up_box"}) cases.push_back(c);
+    for (const char* c : {"trot_1.2s_flat", "trot_1.0s_flat", "walk_3.0s_flat", "trot_2.4s_step_0.2m", "trot_midswing_flat",
+                          "trot_step_up_box"})
+      cases.push_back(c);
 
   const auto robot = robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath());
   const planner::PlannerModel model = planner::makePlannerModel(robot);
@@ -130,6 +134,7 @@ int runPlanner(int argc, char** argv) {
       out["durations_optimized"] = true;
       out["feet_with_durations_moved"] = durations_moved;
       out["hessian"] = base_opt.exact_hessian ? "exact" : "limited-memory";
+      out["linear_solver"] = last.stats.linear_solver;
       out["dt_dynamics"] = P.dt_dynamics;
       out["physics_dt"] = P.dt_dynamics / 10.0;
       out["max_linear_residual_n"] = ph.max_linear_residual;
@@ -139,6 +144,7 @@ int runPlanner(int argc, char** argv) {
       out["max_stance_slip_m"] = ph.max_stance_slip;
       out["max_stance_height_error_m"] = ph.max_stance_height_error;
       out["max_swing_force_n"] = ph.max_swing_force;
+      out["max_swing_penetration_m"] = ph.max_swing_penetration;
       out["max_range_of_motion"] = ph.max_range_of_motion;
       if (!last.stats.converged) ++failures;
     } catch (const std::exception& e) {

@@ -1,15 +1,21 @@
 // The only translation unit that includes Ipopt.
 #include <stride/planner/solver.hpp>
 
+#include <stride/planner/kkt_ldl.hpp>
+
+#include <HSLLoader.h>
 #include <IpIpoptApplication.hpp>
 #include <IpIpoptData.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
 
+#include <dlfcn.h>
+
 #include <chrono>
 #include <ctime>
 #include <cmath>
 #include <cstdlib>
+#include <mutex>
 #include <stdexcept>
 
 namespace stride::planner {
@@ -185,6 +191,25 @@ void setOption(Ipopt::IpoptApplication& app, const std::string& name, const std:
   app.Options()->SetStringValue(name, value);
 }
 
+// Hands stride_kkt_ldl to Ipopt's HSL loader (once per process): Ipopt then finds the MA27
+// entry points there. Empty string on success, else why not.
+std::string loadKktLdl() {
+  static std::once_flag once;
+  static std::string error;
+  std::call_once(once, [] {
+    if (LSL_isMA27available()) return;
+    Dl_info info{};
+    if (dladdr(reinterpret_cast<void*>(&stride_kkt_ldl_marker), &info) == 0 || info.dli_fname == nullptr) {
+      error = "cannot find the file of libstride_kkt_ldl";
+      return;
+    }
+    char msg[512] = {0};
+    if (LSL_loadHSL(info.dli_fname, msg, static_cast<int>(sizeof msg)) != 0 || !LSL_isMA27available())
+      error = std::string("Ipopt's loader refused ") + info.dli_fname + ": " + msg;
+  });
+  return error;
+}
+
 }  // namespace
 
 SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, const SolverOptions& options,
@@ -204,7 +229,23 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
   opt.SetIntegerValue("print_level", options.print_level);
   opt.SetStringValue("print_timing_statistics", "no");
   opt.SetStringValue("sb", "yes");  // no banner
-  opt.SetStringValue("linear_solver", "mumps");
+  result.stats.linear_solver = "mumps";
+  if (options.linear_solver == "ldl") {
+    const std::string why = loadKktLdl();
+    if (why.empty()) {
+      // Our LDL^T answers to Ipopt's MA27 interface; MC19 scaling is not there (and not needed).
+      opt.SetStringValue("linear_solver", "ma27");
+      opt.SetStringValue("linear_system_scaling", "none");
+      result.stats.linear_solver = "ldl";
+    } else {
+      result.stats.linear_solver = "mumps (ldl unavailable: " + why + ")";
+      opt.SetStringValue("linear_solver", "mumps");
+    }
+  } else if (options.linear_solver == "mumps") {
+    opt.SetStringValue("linear_solver", "mumps");
+  } else {
+    throw std::invalid_argument("solve: linear_solver must be \"ldl\" or \"mumps\", not \"" + options.linear_solver + "\"");
+  }
   opt.SetStringValue("hessian_approximation", options.exact_hessian ? "exact" : "limited-memory");
   opt.SetIntegerValue("limited_memory_max_history", options.limited_memory_max_history);
   opt.SetIntegerValue("max_iter", options.max_iterations);

@@ -1,5 +1,5 @@
 # A walk over the paper's 3 s horizon: one swing per foot, order LH LF RH RF.
-name: walk_3s_flat
+name: walk_3.0s_flat
 horizon_s: 3.0
 max_iterations: 150
 start: {x: 0.0, y: 0.0, yaw_deg: 0}

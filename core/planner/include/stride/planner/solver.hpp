@@ -39,6 +39,10 @@ struct SolverOptions {
   bool objective_only_hessian = false;
   int limited_memory_max_history = 6; // used when exact_hessian is false
   int print_level = 0;
+  // "ldl": the planner's own sparse LDL^T (kkt_ldl.hpp) through Ipopt's MA27 interface; "mumps":
+  // Ipopt's MUMPS. If the LDL^T cannot be loaded, solve() falls back to MUMPS and says so in
+  // SolverStats::linear_solver.
+  std::string linear_solver = "ldl";
   // Warm start: small bound pushes and mu_init = warm_start_mu; with duals of matching sizes also
   // Ipopt's warm_start_init_point (primal and dual start).
   bool warm_start = false;
@@ -76,6 +80,7 @@ struct SolverStats {
   double final_cost = 0.0;
   double final_inf_pr = 0.0; // our unscaled max constraint violation at the returned point
   std::string worst_group;   // constraint group of that violation
+  std::string linear_solver; // the KKT solver used ("ldl", "mumps", or why not ldl)
   std::vector<IterationRecord> per_iteration;
 };
 

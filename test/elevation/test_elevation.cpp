@@ -184,3 +184,33 @@ TEST(ElevationMap, AgeingGrowsVarianceAndHigherSurfacesWin) {
   map.fuse(box, Eigen::Vector3d(0, 0, 0.5), 3.0);
   EXPECT_FLOAT_EQ(map.height(r, c), 0.2f);
 }
+
+TEST(TerrainProcessor, FootSphereRestingHeightRisesOnlyWithinOneRadiusOfARiser) {
+  // Every cell measured: ground 0 for x < 1.0, a 0.20 m step beyond (cells on a 2 cm grid).
+  ElevationMap map(GridSpec{2.0, 1.0, 0.02}, FusionParams{});
+  map.recenter(1.0, 0.0);
+  std::vector<Eigen::Vector3f> pts;
+  for (int r = 0; r < map.rows(); ++r)
+    for (int c = 0; c < map.cols(); ++c) {
+      const double x = map.originX() + c * 0.02, y = map.originY() + r * 0.02;
+      pts.emplace_back(static_cast<float>(x), static_cast<float>(y), x > 0.999 ? 0.2f : 0.0f);
+    }
+  map.fuse(pts, Eigen::Vector3d(1.0, 0.0, 1.0), 0.0);
+  ProcessParams p;
+  p.foot_radius_m = 0.03;
+  TerrainProcessor proc(p);
+  const auto s = proc.process(map, 1.0, 0.0, 0.0, 0.0);
+  ASSERT_EQ(s->foot.size(), s->filled.size());
+  int r, c;
+  auto at = [&](double x) {
+    EXPECT_TRUE(map.cellOf(x, 0.0, &r, &c));
+    return s->foot[s->index(r, c)];
+  };
+  EXPECT_FLOAT_EQ(at(1.00), 0.2f) << "on the step";
+  EXPECT_NEAR(at(0.98), 0.2 + std::sqrt(0.03 * 0.03 - 0.02 * 0.02) - 0.03, 1e-6) << "2 cm off the riser: on its corner";
+  EXPECT_FLOAT_EQ(at(0.96), 0.0f) << "4 cm off: the ground";
+  for (size_t i = 0; i < s->foot.size(); ++i) ASSERT_GE(s->foot[i], s->filled[i]);
+  ProcessParams off;
+  TerrainProcessor plain(off);
+  EXPECT_TRUE(plain.process(map, 1.0, 0.0, 0.0, 0.0)->foot.empty()) << "0: no foot grid";
+}

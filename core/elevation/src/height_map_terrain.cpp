@@ -29,7 +29,7 @@ void basis(double t, double b[4], double db[4], double ddb[4]) {
 HeightMapTerrain::HeightMapTerrain(std::shared_ptr<const TerrainSnapshot> snapshot, double offset_m)
     : snap_(std::move(snapshot)), offset_(offset_m) {
   if (!snap_ || snap_->rows < 4 || snap_->cols < 4 || snap_->filled.size() != static_cast<size_t>(snap_->rows * snap_->cols) ||
-      snap_->cost.size() != snap_->filled.size()) {
+      snap_->cost.size() != snap_->filled.size() || (!snap_->foot.empty() && snap_->foot.size() != snap_->filled.size())) {
     throw std::invalid_argument("HeightMapTerrain: snapshot missing or its grids are inconsistent");
   }
 }
@@ -67,11 +67,11 @@ terrain::HeightSample HeightMapTerrain::evalSpline(const std::vector<float>& g, 
   return out;
 }
 
-double HeightMapTerrain::height(double x, double y) const { return evalSpline(snap_->filled, x, y).height + offset_; }
-Eigen::Vector2d HeightMapTerrain::heightGradient(double x, double y) const { return evalSpline(snap_->filled, x, y).gradient; }
-Eigen::Matrix2d HeightMapTerrain::heightHessian(double x, double y) const { return evalSpline(snap_->filled, x, y).hessian; }
+double HeightMapTerrain::height(double x, double y) const { return evalSpline(heights(), x, y).height + offset_; }
+Eigen::Vector2d HeightMapTerrain::heightGradient(double x, double y) const { return evalSpline(heights(), x, y).gradient; }
+Eigen::Matrix2d HeightMapTerrain::heightHessian(double x, double y) const { return evalSpline(heights(), x, y).hessian; }
 terrain::HeightSample HeightMapTerrain::sample(double x, double y) const {
-  terrain::HeightSample s = evalSpline(snap_->filled, x, y);
+  terrain::HeightSample s = evalSpline(heights(), x, y);
   s.height += offset_;
   return s;
 }

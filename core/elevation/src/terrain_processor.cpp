@@ -163,6 +163,32 @@ std::shared_ptr<const TerrainSnapshot> TerrainProcessor::process(const Elevation
   fillUnknown(s, ground_height, params_.unknown_ground_weight,
               static_cast<int>(params_.max_hole_area_m2 / (s.resolution * s.resolution)), impl_.get(), &s.filled);
 
+  if (params_.foot_radius_m > 0.0) {
+    // max over the disc |d| <= r of filled(p + d) + sqrt(r^2 - |d|^2) - r.
+    const double rad = params_.foot_radius_m;
+    const int k = static_cast<int>(std::ceil(rad / s.resolution));
+    struct Offset {
+      int dr, dc;
+      float lift;
+    };
+    std::vector<Offset> disc;
+    for (int dr = -k; dr <= k; ++dr)
+      for (int dc = -k; dc <= k; ++dc) {
+        const double d = s.resolution * std::hypot(dr, dc);
+        if (d <= rad) disc.push_back({dr, dc, static_cast<float>(std::sqrt(rad * rad - d * d) - rad)});
+      }
+    s.foot.resize(n);
+    for (int r = 0; r < s.rows; ++r)
+      for (int c = 0; c < s.cols; ++c) {
+        float best = s.filled[s.index(r, c)];
+        for (const Offset& o : disc) {
+          const int rr = r + o.dr, cc = c + o.dc;
+          if (rr < 0 || cc < 0 || rr >= s.rows || cc >= s.cols) continue;
+          best = std::max(best, s.filled[s.index(rr, cc)] + o.lift);
+        }
+        s.foot[s.index(r, c)] = best;
+      }
+  }
   const cv::Mat filled(s.rows, s.cols, CV_32F, s.filled.data());
   s.smooth.resize(n);
   cv::Mat smooth(s.rows, s.cols, CV_32F, s.smooth.data());

@@ -88,6 +88,9 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
     pc.lcm_url = options_.lcm_url;
     pc.ignore_depth_from_s = options_.depth_ignore_from_s;
     pc.ignore_depth_for_s = options_.depth_ignore_for_s;
+    // Planner heights from the filled map. The foot-sphere resting height
+    // (process.foot_radius_m = robot_.footRadius()) is available; on step_up_0.20 it did not get
+    // the trot up the step (the swing still caught on the riser) and is left off.
     auto pose = [this](double at, PerceptionPose* p) {
       wbc::WbcState s;
       if (options_.lockstep && !history_.waitFor(at)) return false;

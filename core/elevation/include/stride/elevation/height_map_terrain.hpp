@@ -2,7 +2,8 @@
 // The planner's Terrain over a perceived height map: height and foothold cost are uniform cubic
 // B-splines over the snapshot's filled and cost grids, so height, gradient and Hessian are
 // continuous everywhere (C2) and the planner's finite-difference checks hold. A B-spline
-// approximates: it reproduces planes exactly and rounds a step over +-2 cells.
+// approximates: it reproduces planes exactly and rounds a step over +-2 cells. The height grid is
+// the snapshot's foot-sphere resting height when it has one, else the filled map.
 
 #include "stride/elevation/terrain_processor.hpp"
 
@@ -27,6 +28,7 @@ class HeightMapTerrain final : public terrain::Terrain {
 
  private:
   terrain::HeightSample evalSpline(const std::vector<float>& grid, double x, double y) const;
+  const std::vector<float>& heights() const { return snap_->foot.empty() ? snap_->filled : snap_->foot; }
   std::shared_ptr<const TerrainSnapshot> snap_;
   double offset_;
 };

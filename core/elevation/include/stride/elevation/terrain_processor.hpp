@@ -29,6 +29,10 @@ struct ProcessParams {
   double edge_min_length_m = 0.25;   // shorter edge segments are discarded
   double edge_probe_m = 0.08;        // dz is measured this far either side of the edge
   int max_features = 8;
+  // > 0: the planner's height is the resting height of a foot sphere of this radius (its centre
+  // height minus the radius): the filled map dilated by a spherical cap, so a foot next to a
+  // riser sits on the corner, and swings are kept off edges by the foot's size. 0: the filled map.
+  double foot_radius_m = 0.0;
 };
 
 // An immutable, self-contained terrain snapshot: it crosses from the perception thread to the
@@ -42,6 +46,7 @@ struct TerrainSnapshot {
   std::vector<float> raw;       // fused heights, NaN = unknown
   std::vector<uint8_t> known;   // 1 where raw is measured
   std::vector<float> filled;    // holes filled (every cell finite)
+  std::vector<float> foot;      // foot-sphere resting height (empty unless foot_radius_m > 0)
   std::vector<float> smooth;    // smoothed filled map
   std::vector<float> slope;     // |grad smooth|
   std::vector<float> cost;      // foothold cost

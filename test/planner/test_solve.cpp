@@ -163,6 +163,39 @@ TEST(SolveApi, IterationCapGivesAnHonestStatus) {
   EXPECT_GT(r.stats.final_inf_pr, 1e-4);  // reported, not hidden
 }
 
+TEST(SolveApi, CappedSolveReturnsItsLeastViolatingIterate) {
+  const auto tf = test::loadCase("trot_1.2s_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  const std::vector<double> guess = init::naiveGuess(p);
+  int improved = 0;
+  for (int cap : {4, 6, 8, 10, 12}) {
+    SolverOptions o;
+    o.max_iterations = cap;
+    o.return_best_iterate = false;
+    const SolveResult last = solve(p, guess, o);
+    o.return_best_iterate = true;
+    const SolveResult best = solve(p, guess, o);
+    EXPECT_EQ(best.stats.status, last.stats.status);  // Ipopt's status is kept
+    EXPECT_FALSE(best.stats.converged);
+    EXPECT_LE(best.stats.final_inf_pr, last.stats.final_inf_pr) << "cap " << cap;
+    EXPECT_NEAR(best.stats.final_inf_pr, p.maxViolation(best.point.x.data()), 1e-12);
+    EXPECT_LE(best.stats.returned_iteration, best.stats.iterations);
+    if (best.stats.returned_iteration < best.stats.iterations) {
+      ++improved;
+      EXPECT_LT(best.stats.final_inf_pr, last.stats.final_inf_pr);
+      EXPECT_TRUE(best.point.lambda.empty()) << "an earlier iterate's multipliers are not claimed";
+    }
+  }
+  EXPECT_GT(improved, 0) << "the capped trot has non-monotone violations: some cap must stop after a better iterate";
+  RecordProperty("caps_with_an_earlier_best_iterate", improved);
+  // A converged solve returns its last point.
+  SolverOptions o;
+  o.max_iterations = tf.max_iterations;
+  const SolveResult r = solve(p, guess, o);
+  ASSERT_TRUE(r.stats.converged);
+  EXPECT_EQ(r.stats.returned_iteration, r.stats.iterations);
+}
+
 TEST(BadTasks, AreRejectedWithAClearMessage) {
   const PlannerModel& m = test::robotModel();
   const PlannerParams params;

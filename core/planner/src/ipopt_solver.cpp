@@ -5,6 +5,7 @@
 
 #include <HSLLoader.h>
 #include <IpIpoptApplication.hpp>
+#include <IpDenseVector.hpp>
 #include <IpIpoptData.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
@@ -15,6 +16,7 @@
 #include <ctime>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <mutex>
 #include <stdexcept>
 
@@ -100,8 +102,9 @@ class Tnlp final : public Ipopt::TNLP {
     return true;
   }
   bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number inf_pr, Number inf_du,
-                             Number mu, Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Number mu, Number, Number, Number, Number, Index, const Ipopt::IpoptData* ip_data,
                              Ipopt::IpoptCalculatedQuantities*) override {
+    if (options_.return_best_iterate && ip_data) recordIfBest(iter, *ip_data);
     IterationRecord rec;
     rec.iteration = iter;
     rec.cost = obj_value;
@@ -143,8 +146,32 @@ class Tnlp final : public Ipopt::TNLP {
     return true;
   }
   Ipopt::SolverReturn final_status_ = Ipopt::UNASSIGNED;
+  // The least-violating iterate seen (unscaled max violation), for return_best_iterate.
+  std::vector<double> best_x;
+  double best_violation = std::numeric_limits<double>::infinity();
+  int best_iteration = -1;
 
  private:
+  // Outside the restoration phase Ipopt's iterate is a dense vector of our variables (no fixed
+  // variables are removed here, the gradient-based scaling leaves x unscaled).
+  void recordIfBest(Index iter, const Ipopt::IpoptData& ip_data) {
+    const Ipopt::SmartPtr<const Ipopt::IteratesVector> curr = ip_data.curr();
+    if (!Ipopt::IsValid(curr)) return;
+    const auto* dx = dynamic_cast<const Ipopt::DenseVector*>(Ipopt::GetRawPtr(curr->x()));
+    if (dx == nullptr || dx->Dim() != problem_.numVariables()) return;
+    scratch_x_.resize(static_cast<size_t>(dx->Dim()));
+    if (dx->IsHomogeneous())
+      std::fill(scratch_x_.begin(), scratch_x_.end(), dx->Scalar());
+    else
+      std::copy(dx->Values(), dx->Values() + dx->Dim(), scratch_x_.begin());
+    const double v = problem_.maxViolation(scratch_x_.data());
+    if (std::isfinite(v) && v < best_violation) {
+      best_violation = v;
+      best_x = scratch_x_;
+      best_iteration = iter;
+    }
+  }
+  std::vector<double> scratch_x_;
   TrajectoryProblem& problem_;
   const std::vector<double>& x0_;
   const SolverOptions& options_;
@@ -269,7 +296,10 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
     opt.SetNumericValue("warm_start_slack_bound_push", 1e-6);
     opt.SetNumericValue("mu_init", options.warm_start_mu);
   }
-  for (const auto& [k, v] : options.ipopt_options) setOption(*app, k, v);
+  for (const auto& [k, v] : options.ipopt_options) {
+    setOption(*app, k, v);
+    if (k == "linear_solver") result.stats.linear_solver = v == "ma27" && loadKktLdl().empty() ? "ldl" : v;
+  }
   Ipopt::ApplicationReturnStatus st = app->Initialize();
   if (st != Ipopt::Solve_Succeeded) {
     result.stats.ipopt_status = static_cast<int>(st);
@@ -293,10 +323,23 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
                                               : static_cast<int>(result.stats.per_iteration.size());
   if (result.point.x.size() != x0.size()) result.point.x = x0;  // no finalize (early error)
   result.stats.final_inf_pr = problem.maxViolation(result.point.x.data(), &result.stats.worst_group);
-  result.stats.final_cost = problem.cost(result.point.x.data());
+  result.stats.returned_iteration = result.stats.iterations;
   const bool ok = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level ||
                   st == Ipopt::Feasible_Point_Found;
   result.stats.converged = ok && result.stats.final_inf_pr <= options.constraint_tolerance;
+  if (!result.stats.converged && options.return_best_iterate && nlp->best_iteration >= 0 &&
+      nlp->best_violation < result.stats.final_inf_pr) {
+    // An earlier iterate was more feasible than the last one: return it (the status stays
+    // Ipopt's, converged stays false). Its multipliers are not at hand, so the point carries no
+    // duals (a warm start from it is primal only).
+    result.point.x = nlp->best_x;
+    result.point.z_lower.clear();
+    result.point.z_upper.clear();
+    result.point.lambda.clear();
+    result.stats.returned_iteration = nlp->best_iteration;
+    result.stats.final_inf_pr = problem.maxViolation(result.point.x.data(), &result.stats.worst_group);
+  }
+  result.stats.final_cost = problem.cost(result.point.x.data());
   result.solution = Solution(problem.layout(), result.point.x);
   return result;
 }

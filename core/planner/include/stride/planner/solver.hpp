@@ -43,6 +43,10 @@ struct SolverOptions {
   // Ipopt's MUMPS. If the LDL^T cannot be loaded, solve() falls back to MUMPS and says so in
   // SolverStats::linear_solver.
   std::string linear_solver = "ldl";
+  // Return the least-violating iterate (max unscaled constraint violation) when the last one is
+  // worse, e.g. when the iteration cap stops Ipopt between a feasible iterate and a worse one
+  // (MPC cycles with N = 10). The status stays Ipopt's.
+  bool return_best_iterate = true;
   // Warm start: small bound pushes and mu_init = warm_start_mu; with duals of matching sizes also
   // Ipopt's warm_start_init_point (primal and dual start).
   bool warm_start = false;
@@ -79,6 +83,7 @@ struct SolverStats {
   double total_ms = 0.0;     // including making and initializing the application
   double final_cost = 0.0;
   double final_inf_pr = 0.0; // our unscaled max constraint violation at the returned point
+  int returned_iteration = 0;  // the iteration whose point is returned (see return_best_iterate)
   std::string worst_group;   // constraint group of that violation
   std::string linear_solver; // the KKT solver used ("ldl", "mumps", or why not ldl)
   std::vector<IterationRecord> per_iteration;

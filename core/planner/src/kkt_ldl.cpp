@@ -251,6 +251,36 @@ void symbolic(const Pattern& P, const Int* perm, const Int* pinv, std::vector<In
 
 enum class Numeric { kOk, kZeroPivot };
 
+// y[idx[p]] -= val[p] * a: the factorization's and the solves' inner loop (most of their time),
+// unrolled by four; the indices of one column are distinct, so the four updates are independent.
+inline void axpyScatter(const Int* __restrict idx, const double* __restrict val, Int len, double a,
+                        double* __restrict y) {
+  Int p = 0;
+  for (; p + 4 <= len; p += 4) {
+    const double v0 = y[idx[p]] - val[p] * a, v1 = y[idx[p + 1]] - val[p + 1] * a;
+    const double v2 = y[idx[p + 2]] - val[p + 2] * a, v3 = y[idx[p + 3]] - val[p + 3] * a;
+    y[idx[p]] = v0;
+    y[idx[p + 1]] = v1;
+    y[idx[p + 2]] = v2;
+    y[idx[p + 3]] = v3;
+  }
+  for (; p < len; ++p) y[idx[p]] -= val[p] * a;
+}
+
+// sum_p val[p] * y[idx[p]], unrolled with four partial sums.
+inline double dotGather(const Int* __restrict idx, const double* __restrict val, Int len, const double* __restrict y) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  Int p = 0;
+  for (; p + 4 <= len; p += 4) {
+    s0 += val[p] * y[idx[p]];
+    s1 += val[p + 1] * y[idx[p + 1]];
+    s2 += val[p + 2] * y[idx[p + 2]];
+    s3 += val[p + 3] * y[idx[p + 3]];
+  }
+  for (; p < len; ++p) s0 += val[p] * y[idx[p]];
+  return (s0 + s1) + (s2 + s3);
+}
+
 // Up-looking LDL^T of the permuted matrix: row k of L from a sparse triangular solve along the
 // elimination tree. Lp has the column starts; Li, Lx are filled column by column.
 Numeric numeric(const Pattern& P, const std::vector<double>& v, const Int* perm, const Int* pinv,
@@ -284,7 +314,7 @@ Numeric numeric(const Pattern& P, const std::vector<double>& v, const Int* perm,
       const double yi = y[i];
       y[i] = 0.0;
       const Int end = Lp[i] + fill[i];
-      for (Int p = Lp[i]; p < end; ++p) y[Li[p]] -= Lx[p] * yi;
+      axpyScatter(Li + Lp[i], Lx + Lp[i], end - Lp[i], yi, y.data());
       const double lki = yi / D[i];
       d -= lki * yi;
       magnitude += std::abs(lki * yi);
@@ -412,14 +442,11 @@ void stride_kkt_ldl_solve(Int* N, double* A, Int* /*LA*/, Int* IW, Int* /*LIW*/,
   for (Int k = 0; k < n; ++k) W[k] = RHS[order[k]] * S[order[k]];
   for (Int j = 0; j < n; ++j) {
     const double wj = W[j];
-    if (wj != 0.0)
-      for (Int p = Lp[j]; p < Lp[j + 1]; ++p) W[Li[p]] -= Lx[p] * wj;
+    if (wj != 0.0) axpyScatter(Li + Lp[j], Lx + Lp[j], Lp[j + 1] - Lp[j], wj, W);
   }
   for (Int j = 0; j < n; ++j) W[j] /= D[j];
   for (Int j = n - 1; j >= 0; --j) {
-    double wj = W[j];
-    for (Int p = Lp[j]; p < Lp[j + 1]; ++p) wj -= Lx[p] * W[Li[p]];
-    W[j] = wj;
+    W[j] -= dotGather(Li + Lp[j], Lx + Lp[j], Lp[j + 1] - Lp[j], W);
   }
   for (Int k = 0; k < n; ++k) RHS[order[k]] = W[k] * S[order[k]];
 }

@@ -32,3 +32,7 @@ if(TARGET stride_planner_robot AND TARGET stride_init)
     SOURCES test_lmtr_models.cpp
     LIBS stride_lmtr stride_planner_robot)
 endif()
+if(TARGET stride_onboard)
+  stride_add_gtest(test_lmtr_onboard_link LABEL unit SOURCES test_lmtr_onboard_link.cpp)
+  add_dependencies(test_lmtr_onboard_link stride_onboard)
+endif()

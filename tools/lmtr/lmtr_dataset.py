@@ -78,12 +78,54 @@ def read_dataset(folder, verify_checksums=True):
     }
 
 
+def write_subset_manifest(src, dst):
+    """A dataset folder `dst` of the shards of `src` that are complete so far (for training while
+    generation goes on): hard links (or copies) of their .bin files and a manifest listing them,
+    with "subset_of" naming the source and its shard count. The records are the generator's, unchanged."""
+    import glob
+    import shutil
+    sidecars = sorted(p for p in glob.glob(os.path.join(src, "shard-*-of-*.json")) if not p.endswith(".progress.json"))
+    if not sidecars:
+        raise DatasetError(f"'{src}' has no complete shard yet")
+    os.makedirs(dst, exist_ok=True)
+    shards, spec, fp = [], None, None
+    for sc in sidecars:
+        with open(sc) as f:
+            j = json.load(f)
+        if fp is None:
+            fp, spec = j.get("spec_fingerprint"), j["spec"]
+        elif j.get("spec_fingerprint") != fp:
+            raise DatasetError(f"'{sc}' has another spec than the first shard's")
+        target = os.path.join(dst, j["file"])
+        if not os.path.exists(target):
+            try:
+                os.link(os.path.join(src, j["file"]), target)
+            except OSError:
+                shutil.copyfile(os.path.join(src, j["file"]), target)
+        shards.append({k: j[k] for k in ("index", "of", "file", "records", "tasks_attempted", "tasks_kept", "bytes", "crc32")})
+    m = {"format": FORMAT, "version": VERSION, "kind": spec["kind"], "byte_order": "little", "dtype": "float64",
+         "header_bytes": HEADER_BYTES, "record_layout": ["meta", "x", "tau"],
+         "meta_dim": len(spec["meta_fields"]), "x_dim": len(spec["x_fields"]), "tau_dim": len(spec["tau_fields"]),
+         "meta_fields": spec["meta_fields"], "x_fields": spec["x_fields"], "tau_fields": spec["tau_fields"],
+         "generator": spec["generator"], "spec_fingerprint": fp,
+         "records": sum(s["records"] for s in shards), "tasks_attempted": sum(s["tasks_attempted"] for s in shards),
+         "tasks_kept": sum(s["tasks_kept"] for s in shards), "num_shards": len(shards), "shards": shards,
+         "subset_of": {"folder": os.path.abspath(src), "num_shards": shards[0]["of"]}}
+    with open(os.path.join(dst, "manifest.json"), "w") as f:
+        json.dump(m, f, indent=1)
+    return m
+
+
 if __name__ == "__main__":
     import argparse
 
-    p = argparse.ArgumentParser(description="Summarize an LMTR dataset (checks checksums).")
+    p = argparse.ArgumentParser(description="Summarize an LMTR dataset (checks checksums), or with "
+                                "--subset-of SRC make FOLDER a dataset of SRC's complete shards.")
     p.add_argument("folder")
+    p.add_argument("--subset-of", help="source dataset folder whose complete shards FOLDER is to list")
     a = p.parse_args()
+    if a.subset_of:
+        write_subset_manifest(a.subset_of, a.folder)
     d = read_dataset(a.folder)
     print(json.dumps({"kind": d["kind"], "records": int(d["x"].shape[0]), "x_dim": d["x"].shape[1],
                       "tau_dim": d["tau"].shape[1], "shards": len(d["shards"]),

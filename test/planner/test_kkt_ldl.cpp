@@ -140,6 +140,35 @@ TEST(KktLdl, SolvesQuasiDefiniteSystemsAndCountsTheirInertia) {
   }
 }
 
+TEST(KktLdl, RefactorsNewValuesOnTheSamePatternInPlace) {
+  // Ipopt keeps the arrays between factorizations: the second and later ones reuse the symbolic
+  // work cached in them and must still solve the new matrix.
+  std::mt19937 rng(17);
+  Triplets T = makeKkt(40, 16, rng, 0.0, false, false);
+  Factor F = factorize(T);
+  ASSERT_EQ(F.info[0], 0);
+  int icntl[30];
+  double cntl[5];
+  stride_kkt_ldl_init(icntl, cntl);
+  int n = T.n, nz = static_cast<int>(T.a.size());
+  std::vector<int> iw1(2 * static_cast<size_t>(n));
+  std::uniform_real_distribution<double> scale(0.5, 2.0);
+  for (int round = 0; round < 5; ++round) {
+    for (size_t k = 0; k < T.a.size(); ++k)
+      if (T.irn[k] == T.jcn[k] && T.a[k] > 0.0) T.a[k] *= scale(rng) * (round == 3 ? 1e6 : 1.0);  // barrier terms move
+      else if (T.irn[k] != T.jcn[k]) T.a[k] *= scale(rng);
+    std::copy(T.a.begin(), T.a.end(), F.a.begin());
+    stride_kkt_ldl_factor(&n, &nz, T.irn.data(), T.jcn.data(), F.a.data(), &F.la, F.iw.data(), &F.liw, F.ikeep.data(),
+                          &F.nsteps, &F.maxfrt, iw1.data(), icntl, cntl, F.info);
+    ASSERT_EQ(F.info[0], 0) << "round " << round;
+    EXPECT_EQ(F.info[14], 16);
+    const Eigen::MatrixXd K = T.dense();
+    const Eigen::VectorXd b = Eigen::VectorXd::Random(n);
+    const Eigen::VectorXd x = solveWith(F, n, b);
+    EXPECT_LE((K * x - b).norm(), 1e-9 * (K.norm() * x.norm() + b.norm())) << "round " << round;
+  }
+}
+
 TEST(KktLdl, InertiaOfAnIndefiniteHessianIsExact) {
   // With an indefinite H the factorization may still succeed (then its inertia is exact, by
   // Sylvester's law) or report a zero pivot; it must never give a wrong count.

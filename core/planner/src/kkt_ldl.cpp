@@ -15,8 +15,10 @@
 // primal row with a negative pivot, i.e. wrong inertia, which Ipopt corrects by increasing delta_w.
 //
 // State between calls lives only in the arrays Ipopt owns (the MA27 contract):
-//   IKEEP (3n): [0, n) elimination order, [n] kOrderFromValues when that order was made from values.
-//   IW: [0, n] column pointers of L, then its row indices, then the order (n).
+//   IKEEP (3n): [0, n) elimination order, [n] kOrderFromValues when that order was made from values,
+//     [n + 1] the token of the symbolic cache in IW.
+//   IW: the symbolic cache (see writeCache), then L's column pointers (n + 1), its row indices,
+//     the order (n).
 //   A:  [0, n) D, [n, 2n) the symmetric scaling, then the values of L.
 
 #include <stride/planner/kkt_ldl.hpp>
@@ -332,6 +334,62 @@ Numeric numeric(const Pattern& P, const std::vector<double>& v, const Int* perm,
   return Numeric::kOk;
 }
 
+// The symbolic work of a factorization (the full pattern, the map from Ipopt's triplets into it,
+// the elimination tree and the inverse order) is kept at the start of IW, which Ipopt leaves
+// alone between factorizations; the pattern of L follows it. IKEEP[n + 1] holds a token that
+// matches IW[1] while the cache is valid.
+//   IW[0] offset of L's column pointers, IW[1] token, IW[2] n, IW[3] nz, IW[4] entries of the
+//   pattern, IW[5..] column pointers (n + 1), row indices, triplet map (2 nz), tree (n), pinv (n).
+constexpr Int kCacheHeader = 5;
+
+int64_t cacheSize(const Pattern& P, Int nz) {
+  return kCacheHeader + (P.n + 1) + static_cast<int64_t>(P.rowind.size()) + 2 * static_cast<int64_t>(nz) + 2 * P.n;
+}
+
+Int cacheToken(Int n, Int nz, int64_t entries) {
+  const uint32_t h = 0x9e3779b9u ^ (static_cast<uint32_t>(n) * 2654435761u) ^ (static_cast<uint32_t>(nz) * 40503u) ^
+                     static_cast<uint32_t>(entries);
+  return static_cast<Int>(h | 1u);  // never 0 (0 = no cache)
+}
+
+void writeCache(const Pattern& P, Int nz, const std::vector<Int>& pinv, const std::vector<Int>& parent, Int header,
+                Int* IW, Int* IKEEP) {
+  const Int n = P.n;
+  IW[0] = header;
+  IW[1] = cacheToken(n, nz, static_cast<int64_t>(P.rowind.size()));
+  IW[2] = n;
+  IW[3] = nz;
+  IW[4] = static_cast<Int>(P.rowind.size());
+  Int* w = IW + kCacheHeader;
+  w = std::copy(P.colptr.begin(), P.colptr.end(), w);
+  w = std::copy(P.rowind.begin(), P.rowind.end(), w);
+  w = std::copy(P.pos.begin(), P.pos.end(), w);
+  w = std::copy(parent.begin(), parent.end(), w);
+  std::copy(pinv.begin(), pinv.end(), w);
+  IKEEP[n + 1] = IW[1];
+}
+
+bool readCache(const Int* IW, Int liw, const Int* IKEEP, Int n, Int nz, Pattern* P, std::vector<Int>* pinv,
+               std::vector<Int>* parent) {
+  if (liw < kCacheHeader || IKEEP[n + 1] == 0 || IW[1] != IKEEP[n + 1] || IW[2] != n || IW[3] != nz) return false;
+  const int64_t entries = IW[4];
+  if (entries < 0 || IW[1] != cacheToken(n, nz, entries)) return false;
+  const int64_t size = kCacheHeader + (n + 1) + entries + 2 * static_cast<int64_t>(nz) + 2 * n;
+  if (IW[0] != size || size + n + 1 > liw) return false;
+  const Int* r = IW + kCacheHeader;
+  P->n = n;
+  P->colptr.assign(r, r + n + 1);
+  r += n + 1;
+  P->rowind.assign(r, r + entries);
+  r += entries;
+  P->pos.assign(r, r + 2 * static_cast<int64_t>(nz));
+  r += 2 * static_cast<int64_t>(nz);
+  parent->assign(r, r + n);
+  r += n;
+  pinv->assign(r, r + n);
+  return true;
+}
+
 }  // namespace
 
 extern "C" {
@@ -358,10 +416,11 @@ void stride_kkt_ldl_analyse(Int* N, Int* NZ, const Int* IRN, const Int* ICN, Int
   }
   for (Int k = 0; k < n; ++k) IKEEP[k] = perm[k];
   IKEEP[n] = 0;  // the order is structural only: remake it from the first values
+  IKEEP[n + 1] = 0;  // no cached symbolic factorization yet
   // The order made from values may fill more: ask for twice the structural estimate.
   const double est = 2.0 * lnz + n;
   INFO[4] = static_cast<Int>(std::min(est + 2.0 * n, 2e9));       // reals: D, scaling and L
-  INFO[5] = static_cast<Int>(std::min(est + 2.0 * n + 1.0, 2e9));  // integers: pointers, rows, order
+  INFO[5] = static_cast<Int>(std::min(est + 2.0 * n + 1.0 + static_cast<double>(cacheSize(P, *NZ)), 2e9));  // + cache
   *NSTEPS = std::max<Int>(n, 1);  // Ipopt sizes ma27cd's integer workspace with it (unused)
   if (OPS) *OPS = ops;
 }
@@ -369,15 +428,18 @@ void stride_kkt_ldl_analyse(Int* N, Int* NZ, const Int* IRN, const Int* ICN, Int
 void stride_kkt_ldl_factor(Int* N, Int* NZ, const Int* IRN, const Int* ICN, double* A, Int* LA, Int* IW, Int* LIW, Int* IKEEP,
              Int* /*NSTEPS*/, Int* MAXFRT, Int* /*IW1*/, Int* /*ICNTL*/, double* CNTL, Int* INFO) {
   for (int k = 0; k < 20; ++k) INFO[k] = 0;
-  const Int n = *N;
+  const Int n = *N, nz = *NZ;
   *MAXFRT = std::max<Int>(n, 1);  // ma27cd's real workspace: the permuted right-hand side
-  const Pattern P = buildPattern(n, *NZ, IRN, ICN);
-  std::vector<double> v = scatterValues(P, *NZ, A);
-  const std::vector<double> scaling = equilibrate(P, &v);
   // Ipopt raises the pivot tolerance when it finds the solves inaccurate: then remake the order
   // from the current values at every factorization.
   const bool fresh_order_requested = CNTL[0] > 1e-6;
   bool order_from_values = IKEEP[n] == kOrderFromValues && !fresh_order_requested;
+  Pattern P;
+  std::vector<Int> pinv, parent;
+  const bool cached = order_from_values && readCache(IW, *LIW, IKEEP, n, nz, &P, &pinv, &parent);
+  if (!cached) P = buildPattern(n, nz, IRN, ICN);
+  std::vector<double> v = scatterValues(P, nz, A);
+  const std::vector<double> scaling = equilibrate(P, &v);
   for (int attempt = 0; attempt < 2; ++attempt) {
     if (!order_from_values) {
       const std::vector<Int> perm = valueOrder(P, v);
@@ -387,27 +449,38 @@ void stride_kkt_ldl_factor(Int* N, Int* NZ, const Int* IRN, const Int* ICN, doub
       attempt = 1;  // a fresh order gets no second try
     }
     const Int* perm = IKEEP;
-    std::vector<Int> pinv(static_cast<size_t>(n)), parent, count;
-    for (Int k = 0; k < n; ++k) pinv[perm[k]] = k;
-    symbolic(P, perm, pinv.data(), &parent, &count);
     int64_t lnz = 0;
-    for (Int c : count) lnz += c;
-    const int64_t need_a = 2 * static_cast<int64_t>(n) + lnz, need_iw = (n + 1) + lnz + n;
-    if (need_iw > *LIW) {
-      INFO[0] = -3;
-      INFO[1] = static_cast<Int>(std::min<int64_t>(need_iw, INT32_MAX));
-      return;
+    Int* Lp = nullptr;
+    if (cached && attempt == 0) {
+      Lp = IW + IW[0];  // the pattern of L is the previous factorization's
+      lnz = Lp[n];
+    } else {
+      std::vector<Int> count;
+      pinv.assign(static_cast<size_t>(n), 0);
+      for (Int k = 0; k < n; ++k) pinv[perm[k]] = k;
+      symbolic(P, perm, pinv.data(), &parent, &count);
+      for (Int c : count) lnz += c;
+      const int64_t header = cacheSize(P, nz);
+      const int64_t need_a = 2 * static_cast<int64_t>(n) + lnz, need_iw = header + (n + 1) + lnz + n;
+      if (need_iw > *LIW) {
+        INFO[0] = -3;
+        INFO[1] = static_cast<Int>(std::min<int64_t>(need_iw, INT32_MAX));
+        IKEEP[n + 1] = 0;
+        return;
+      }
+      if (need_a > *LA) {
+        INFO[0] = -4;
+        INFO[1] = static_cast<Int>(std::min<int64_t>(need_a, INT32_MAX));
+        IKEEP[n + 1] = 0;
+        return;
+      }
+      writeCache(P, nz, pinv, parent, static_cast<Int>(header), IW, IKEEP);
+      Lp = IW + header;
+      Lp[0] = 0;
+      for (Int k = 0; k < n; ++k) Lp[k + 1] = Lp[k] + count[k];
     }
-    if (need_a > *LA) {
-      INFO[0] = -4;
-      INFO[1] = static_cast<Int>(std::min<int64_t>(need_a, INT32_MAX));
-      return;
-    }
-    Int* Lp = IW;
-    Int* Li = IW + n + 1;
+    Int* Li = Lp + n + 1;
     Int* order = Li + lnz;
-    Lp[0] = 0;
-    for (Int k = 0; k < n; ++k) Lp[k + 1] = Lp[k] + count[k];
     std::copy(perm, perm + n, order);
     double* D = A;
     std::copy(scaling.begin(), scaling.end(), A + n);
@@ -433,8 +506,8 @@ void stride_kkt_ldl_solve(Int* N, double* A, Int* /*LA*/, Int* IW, Int* /*LIW*/,
              Int* /*IW1*/, Int* /*NSTEPS*/, Int* /*ICNTL*/, Int* INFO) {
   INFO[0] = 0;
   const Int n = *N;
-  const Int* Lp = IW;
-  const Int* Li = IW + n + 1;
+  const Int* Lp = IW + IW[0];
+  const Int* Li = Lp + n + 1;
   const Int* order = Li + Lp[n];
   const double* D = A;
   const double* S = A + n;

@@ -73,7 +73,7 @@ TEST(WbcLoopNoAllocation, RealTimeTicksAllocateNothing) {
   wbc::WholeBodyController controller(desc, wbc::ControllerModel::build(desc), wbc::WbcGains{}, 0.0025);
   StandReferenceSource reference(desc, wbc::StandMotion{});
   WbcLoopOptions o;
-  o.duration_s = 1.3;
+  o.duration_s = 2.5;  // runtime time, counted from the clock's construction (set-up included)
   o.stream_end_timeout = 500000000;
   o.rt_priority = 0;  // SCHED_FIFO changes nothing about allocation; stay polite on a shared machine
   WbcLoop loop(o, &hal, &clock, &controller, &reference);
@@ -102,7 +102,7 @@ TEST(WbcLoopNoAllocation, RealTimeTicksAllocateNothing) {
     for (std::int64_t n = 0; !stop.load(); ++n) {
       s.seq = n;
       s.utime = n * 2500;
-      if (n < 240 || n >= 260) lcm.publish(stride_lcm::channels::kState, &s);
+      if (n < 300 || n >= 320) lcm.publish(stride_lcm::channels::kState, &s);
       next += std::chrono::microseconds(2500);
       std::this_thread::sleep_until(next);
     }

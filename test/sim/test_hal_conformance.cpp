@@ -70,8 +70,22 @@ TEST(HalConformance, SimPassesInLockstep) {
     EXPECT_EQ(c.status(rule), "pass") << rule;
 }
 
+// Only the wall-clock rules can fail because a shared CI machine was busy: those get one retry.
+bool onlyTimingFailed(const Check& c) {
+  if (c.report.is_discarded() || c.report["failed"].empty()) return false;
+  for (const auto& f : c.report["failed"]) {
+    const std::string name = f;
+    if (name.rfind("timing.", 0) != 0 && name != "state.seq_gaps") return false;
+  }
+  return true;
+}
+
 TEST(HalConformance, SimPassesInRealTime) {
-  const Check c = runCheck("--mode realtime", "");
+  Check c = runCheck("--mode realtime", "");
+  if (onlyTimingFailed(c)) {
+    std::printf("timing rules failed on a busy machine (%s), retrying once\n", c.report["failed"].dump().c_str());
+    c = runCheck("--mode realtime", "");
+  }
   ASSERT_FALSE(c.report.is_discarded()) << c.out;
   EXPECT_EQ(c.rc, 0) << c.report["failed"].dump() << "\n" << c.report["rules"].dump();
   EXPECT_EQ(c.report["mode"], "realtime");

@@ -1,18 +1,23 @@
 #pragma once
-// Solving a TrajectoryProblem with Ipopt (3.11, MUMPS). A fresh IpoptApplication is made for
-// every solve, so no state (CPU-time counters, options, scaling) leaks from one solve to the next.
+// Solving a TrajectoryProblem with Ipopt 3.11. A fresh IpoptApplication is made for every solve,
+// so no state (CPU-time counters, options, scaling) leaks from one solve to the next.
 //
-// Speed levers measured on trot_1.2s_flat (356 variables, 417 constraints, 29 iterations from the
-// naive guess; callgrind instruction counts, so independent of the machine's load):
-//  - The time is in MUMPS: one factorization (~50 M instructions with reference BLAS, ~29 M with
-//    OpenBLAS) and ~13 back-solves (L-BFGS low-rank correction, 2 * history + 1) per iteration;
-//    our evaluation is ~2 %. OpenBLAS (LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-pthread,
-//    OPENBLAS_NUM_THREADS=1) cuts the instructions by 37 % and the CPU time by ~20 %.
+// The KKT systems go to the planner's own sparse LDL^T (kkt_ldl.hpp, linear_solver "ldl") by
+// default. Measured on trot_1.2s_flat (0.3 m goal, 356 variables, 417 constraints, 24 iterations
+// from the naive guess, the same with either solver; callgrind instruction counts, so
+// independent of the machine's load): MUMPS 104.8 M instructions per iteration (one
+// factorization ~61 M: 8 Mflops with delayed pivots and 80 k factor entries; ~13 back-solves of
+// ~2.9 M each), ldl 36.4 M (factorization ~20 M, 44 k entries, 4.1 Mflops; back-solves ~0.7 M).
+// Earlier levers, measured with MUMPS:
+//  - OpenBLAS cut MUMPS's instructions by 37 %; with ldl it changes nothing measurable.
 //  - Exact Hessian (exact_hessian, tested against finite differences): the Lagrangian is strongly
-//    indefinite (bilinear p x f, durations); Ipopt needs delta_w ~ 1e2..1e4 and more iterations
-//    (63 vs 29) at twice the cost each. Cost-only Hessian: no convergence in 100 iterations.
-//  - limited_memory_max_history 3: no convergence; 12/20: more iterations and dearer ones.
-//  - MUMPS options (pivot order, scaling, pivtol, perturb_always_cd): within +-20 %, case-dependent.
+//    indefinite (bilinear p x f, durations); Ipopt needs delta_w ~ 1e2..1e4 and several
+//    factorizations per iteration. With a monotone barrier it takes as many iterations as
+//    L-BFGS (24), at ~3x the cost each; adaptive mu: no convergence. Cost-only Hessian: none.
+//  - limited_memory_max_history 3: no convergence; 4: 26 iterations at 8 % fewer instructions
+//    each (no gain); 10-20: more iterations and dearer ones. limited_memory_aug_solver extended:
+//    -6 %. mu_oracle loqo/probing, mu_init, alpha_for_y, bound_push: no fewer iterations.
+//  - MUMPS options (pivot order, scaling, pivtol, ICNTL(12) via a shim): 4.4..8 Mflops, +-20 %.
 //  - Restricting each time-sampled row to the polynomials it can reach within the duration bounds
 //    halved the Jacobian (20.6 k -> 10.2 k non-zeros) and the iterations (57 -> 47 at the time).
 // Pass other Ipopt options through SolverOptions::ipopt_options to try more.

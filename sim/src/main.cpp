@@ -22,6 +22,8 @@
 #include <nlohmann/json.hpp>
 #include <stride_lcm/channels.hpp>
 
+#include <pthread.h>
+#include <sched.h>
 #include <sys/select.h>
 
 #include <atomic>
@@ -31,6 +33,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -77,6 +80,7 @@ struct Args {
   bool debug_disable_watchdog = false;
   bool debug_freeze_seq = false;
   bool debug_accept_any_command = false;
+  int rt_priority = 0;  // realtime: SCHED_FIFO for the stepping thread (0: default policy)
 };
 
 const char* kUsage =
@@ -93,6 +97,8 @@ const char* kUsage =
     "  --tripped-timeout-s S       lockstep: after a watchdog trip, wait only this long per tick until a\n"
     "                              command arrives again (default: --lockstep-timeout-s)\n"
     "  --watchdog-ms MS            realtime: a command older than this -> damping (default 10)\n"
+    "  --rt-priority P             realtime: SCHED_FIFO priority P for the stepping thread, like a robot\n"
+    "                              driver's (default 0: the default policy; refused -> a warning)\n"
     "  --damping-kd KD             joint damping gain of MODE_DAMPING and the watchdog (default 3 N m s/rad)\n"
     "  --trajectory-out PATH       CSV of the executed base trajectory, one row per tick\n"
     "  --render-dir DIR            write PNG frames there (headless EGL, surfaceless Mesa)\n"
@@ -161,6 +167,8 @@ Args parseArgs(int argc, char** argv) {
       a.tripped_timeout_s = parseDouble(opt, value(), 1e-4, 1e6);
     } else if (opt == "--watchdog-ms") {
       a.watchdog_ms = parseDouble(opt, value(), 2.5, 1e6);
+    } else if (opt == "--rt-priority") {
+      a.rt_priority = static_cast<int>(parseDouble(opt, value(), 0, 99));
     } else if (opt == "--damping-kd") {
       a.damping_kd = parseDouble(opt, value(), 0.0, 1000.0);
     } else if (opt == "--trajectory-out") {
@@ -584,6 +592,14 @@ int main(int argc, char** argv) {
       const auto watchdog = std::chrono::duration_cast<SteadyClock::duration>(
           std::chrono::duration<double>(args.watchdog_ms * 1e-3));
       const std::int64_t window = std::max<std::int64_t>(0, std::llround(args.watchdog_ms * 1e-3 / sim.period()));
+      if (args.rt_priority > 0) {
+        sched_param sp{};
+        sp.sched_priority = args.rt_priority;
+        const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+        if (err != 0)
+          std::cerr << "stride_sim: SCHED_FIFO priority " << args.rt_priority << " not permitted (" << std::strerror(err)
+                    << "); stepping with the default policy\n";
+      }
       auto deadline = SteadyClock::now() + period;
       while (sim.seq() < total_ticks) {
         if (g_stop) { stop_reason = "signal"; break; }

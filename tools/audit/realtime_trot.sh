@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# The real-time timing audit of issue #8: stride_sim free-running and stride_onboard --gait trot
+# The real-time timing audit of issue #8: stride_sim free-running (SCHED_FIFO 70, as a robot's
+# driver would be) and stride_onboard --gait trot
 # on the steady clock (SCHED_FIFO, WBC pinned to one CPU, MPC to the other), lcm-logger recording
 # everything, then stride_audit of the log. --hog adds a busy loop on the MPC's CPU (the core the
 # WBC is not on). All LCM stays in a private network namespace.
 #
-#   tools/audit/realtime_trot.sh [--hog] [--duration S] [--out DIR] [--build DIR] [--scenario FILE]
+#   tools/audit/realtime_trot.sh [--hog] [--duration S] [--out DIR] [--build DIR] [--scenario FILE] [--no-pin-mpc]
+# (--no-pin-mpc: the MPC and perception threads are not pinned; the walking stack pins perception
+# to the MPC's CPU, where it waits behind the MPC's solves.)
 #
 # Writes DIR/run.lcmlog, DIR/sim.json, DIR/onboard.json, DIR/audit/ (stride_audit's JSON and PNGs)
 # and prints the WBC figures.
@@ -14,6 +17,7 @@ build="$root/build"
 out="$root/reports/realtime_trot"
 duration=60
 hog=0
+pin_mpc=1
 scenario="$root/scenarios/flat_goal_3m.yaml"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -22,6 +26,7 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift ;;
     --build) build="$2"; shift ;;
     --scenario) scenario="$2"; shift ;;
+    --no-pin-mpc) pin_mpc=0 ;;
     *) echo "realtime_trot.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift
@@ -34,7 +39,9 @@ other_cpu=0
 
 exec unshare -n bash -c '
   set -euo pipefail
-  build="$1"; out="$2"; duration="$3"; hog="$4"; scenario="$5"; wbc_cpu="$6"; other_cpu="$7"
+  build="$1"; out="$2"; duration="$3"; hog="$4"; scenario="$5"; wbc_cpu="$6"; other_cpu="$7"; pin_mpc="$9"
+  mpc_pin=()
+  [ "$pin_mpc" = 1 ] && mpc_pin=(--mpc-cpu "$other_cpu")
   ip link set lo up
   ip route add 224.0.0.0/4 dev lo
   url="udpm://239.255.76.67:7667?ttl=0"
@@ -46,10 +53,11 @@ exec unshare -n bash -c '
   fi
   sleep 0.5
   "$build/bin/stride_onboard" --scenario "$scenario" --gait trot --mode realtime --duration 0 \
-      --stream-end-timeout-s 0.5 --lcm-url "$url" --wbc-cpu "$wbc_cpu" --mpc-cpu "$other_cpu" \
+      --stream-end-timeout-s 0.5 --lcm-url "$url" --wbc-cpu "$wbc_cpu" "${mpc_pin[@]}" \
       > "$out/onboard.out" 2> "$out/onboard.err" & onboard=$!
   sleep 0.5
   "$build/bin/stride_sim" --scenario "$scenario" --mode realtime --duration "$duration" --lcm-url "$url" \
+      --rt-priority 70 \
       > "$out/sim.out" 2> "$out/sim.err"
   wait $onboard || true
   [ -n "$hog_pid" ] && kill $hog_pid
@@ -60,4 +68,4 @@ exec unshare -n bash -c '
   "$build/bin/stride_audit" --log "$out/run.lcmlog" --out-dir "$out/audit" --threshold wbc.miss_rate=0.001 \
       > "$out/audit.out" || true
   python3 "$8" "$out"
-' bash "$build" "$out" "$duration" "$hog" "$scenario" "$wbc_cpu" "$other_cpu" "$root/tools/audit/rt_figures.py"
+' bash "$build" "$out" "$duration" "$hog" "$scenario" "$wbc_cpu" "$other_cpu" "$root/tools/audit/rt_figures.py" "$pin_mpc"

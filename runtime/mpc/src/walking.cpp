@@ -170,6 +170,7 @@ void WalkingStack::addTiming(TimingPublisher* publisher) {
     ThreadTimingInfo p;
     p.recorder = &perception_task_->timing();
     p.rt_priority = perception_task_->rtPriorityApplied();
+    p.rt_priority_live = perception_task_->rtPriorityFlag();
     p.cpu = options_.mpc_cpu;
     publisher->add(p);
   }

@@ -29,3 +29,9 @@ stride_add_gtest(test_sim_faults LABEL sil TIMEOUT 120
   SOURCES test_sim_faults.cpp
   LIBS stride_robot stride_lcm_types nlohmann_json::nlohmann_json Eigen3::Eigen)
 add_dependencies(test_sim_faults stride_sim)
+
+# The stand part of the SIL fault matrix (stride_sil: sim + onboard --gait stand in lockstep).
+stride_add_gtest(test_stand_fault_matrix LABEL sil TIMEOUT 120
+  SOURCES test_stand_fault_matrix.cpp
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_stand_fault_matrix stride_sil stride_sim stride_onboard)

@@ -2,7 +2,8 @@
 // PNG plot (base, feet, forces, contact schedule).
 //
 //   stride_plan TASK.yaml [--out PLAN.json] [--png PLAN.png] [--max-iter N] [--print-level N]
-//               [--no-plot] [--report-rows] [--lbfgs|--exact-hessian] [--param name=value]...
+//               [--no-plot] [--report-rows] [--lbfgs|--exact-hessian] [--linear-solver ldl|mumps]
+//               [--param name=value]...
 //               [--ipopt name=value]...
 #include <stride/init/naive_guess.hpp>
 #include <stride/planner/robot_model.hpp>
@@ -27,7 +28,8 @@ json vec(const planner::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 int usage(const char* msg) {
   std::cerr << "stride_plan: " << msg << "\n"
             << "usage: stride_plan TASK.yaml [--out PLAN.json] [--png PLAN.png] [--max-iter N] [--print-level N]"
-               " [--no-plot] [--report-rows] [--lbfgs|--exact-hessian] [--param name=value]... [--ipopt name=value]...\n";
+               " [--no-plot] [--report-rows] [--lbfgs|--exact-hessian] [--linear-solver ldl|mumps] [--param name=value]..."
+               " [--ipopt name=value]...\n";
   return 2;
 }
 
@@ -37,6 +39,7 @@ int main(int argc, char** argv) {
   std::string task_path, out_path, png_path;
   int max_iter = -1, print_level = 0;
   bool plot = true, report_rows = false, exact_hessian = false, cost_hessian = false;
+  std::string linear_solver = "ldl";
   planner::PlannerParams params;
   init::NaiveGuessOptions guess_opt;
   std::vector<std::pair<std::string, std::string>> ipopt_options;
@@ -63,6 +66,7 @@ int main(int argc, char** argv) {
         tools::setPlannerParam(params, kv.substr(0, eq), std::stod(kv.substr(eq + 1)));
       }
       else if (a == "--report-rows") report_rows = true;
+      else if (a == "--linear-solver") linear_solver = next();
       else if (a == "--ipopt") {
         const std::string kv = next();
         const auto eq = kv.find('=');
@@ -91,6 +95,7 @@ int main(int argc, char** argv) {
     opt.ipopt_options = ipopt_options;
     opt.exact_hessian = exact_hessian;
     opt.objective_only_hessian = cost_hessian;
+    opt.linear_solver = linear_solver;
     const planner::SolveResult r = planner::solve(problem, guess, opt);
     if (report_rows) {
       std::vector<double> g(problem.numConstraints()), lo(g.size()), hi(g.size());
@@ -114,6 +119,7 @@ int main(int argc, char** argv) {
     json j;
     j["name"] = tf.name;
     j["status"] = r.stats.status;
+    j["linear_solver"] = r.stats.linear_solver;
     j["converged"] = r.stats.converged;
     j["iterations"] = r.stats.iterations;
     j["solve_ms"] = r.stats.solve_ms;

@@ -347,7 +347,6 @@ class Checker {
     phase_ = name;
     policy_ = p;
     invalid_ = k;
-    phase_start_[name] = now();
   }
   std::vector<const Sample*> phaseSamples(const std::string& name, int skip_first = 0) const {
     std::vector<const Sample*> out;
@@ -394,7 +393,6 @@ class Checker {
   std::vector<Sample> samples_;
   std::map<std::string, std::vector<double>> depth_;
   std::map<std::string, std::int64_t> undecodable_;
-  std::map<std::string, double> phase_start_;
   std::string phase_;
   Policy policy_ = Policy::Silent;
   Invalid invalid_ = Invalid::NaN;

@@ -5,7 +5,9 @@
 // and its final violation, cost and time printed, then a JSON summary line.
 //
 // usage: stride_mpc_chain [--cycles K] [--max-iter N] [--period S] [--goal X] [--exact-hessian]
-//                         [--warm-mu MU] [--reuse-duals] [--ipopt name=value]...
+//                         [--warm-mu MU] [--cold] [--reuse-duals] [--ipopt name=value]...
+// The refinement starts from the MPC's settings (mpc::refinementSolverOptions); --cold drops them
+// (Ipopt's defaults).
 #include <stride/init/naive_guess.hpp>
 #include <stride/mpc/mpc_controller.hpp>
 #include <stride/planner/robot_model.hpp>
@@ -54,7 +56,7 @@ std::shared_ptr<mpc::MpcPlan> planOf(const planner::TrajectoryProblem& problem, 
 int main(int argc, char** argv) {
   int cycles = 12, max_iter = 10;
   double period = 0.1, goal_x = 3.0, accept = 5e-2;
-  planner::SolverOptions test;
+  planner::SolverOptions test = mpc::refinementSolverOptions();
   bool reuse_duals = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -72,6 +74,7 @@ int main(int argc, char** argv) {
     else if (a == "--accept") accept = std::stod(next());
     else if (a == "--exact-hessian") test.exact_hessian = true;
     else if (a == "--reuse-duals") reuse_duals = true;
+    else if (a == "--cold") test = planner::SolverOptions{};
     else if (a == "--warm-mu") {
       test.warm_start = true;
       test.warm_start_mu = std::stod(next());
@@ -144,9 +147,10 @@ int main(int argc, char** argv) {
                 t.stats.iterations, t.stats.final_inf_pr, fg.c_str(), ok ? "ok" : "REJECT", t.stats.solve_ms);
     for (const auto& it : t.stats.per_iteration) std::printf(" %.2g", it.inf_pr);
     std::printf("\n");
-    // Advance the chain on a converged plan, from the same guess.
+    // Advance the chain on a converged plan, from the same guess (else on the refinement, if usable).
     r = planner::solve(*problem, x0, converge);
-    if (!r.stats.converged) {
+    if (!r.stats.converged && ok) r = t;
+    if (!r.stats.converged && !ok) {
       std::cerr << "stride_mpc_chain: the chain stops at cycle " << k << ": no convergence in " << converge.max_iterations
                 << " iterations (" << r.stats.status << ")\n";
       break;

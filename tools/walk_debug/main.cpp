@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     cfg.solver.warm_start_mu = warm_mu;
   }
   cfg.solver.objective_only_hessian = objective_only;
-  cfg.solver.ipopt_options = ipopt;
+  cfg.solver.ipopt_options.insert(cfg.solver.ipopt_options.end(), ipopt.begin(), ipopt.end());
   cfg.limits.max_distance = max_speed * cfg.gait.horizon;
   planner::PlannerParams params;
   params.w_base_height = w_height;

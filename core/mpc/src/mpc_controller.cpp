@@ -43,6 +43,15 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
+planner::SolverOptions refinementSolverOptions() {
+  planner::SolverOptions o;
+  o.max_iterations = 10;
+  o.warm_start = true;
+  o.warm_start_mu = 1e-4;
+  o.ipopt_options.emplace_back("mu_strategy", "monotone");
+  return o;
+}
+
 MpcController::MpcController(const robot::RobotDescription& robot, const planner::PlannerModel& model,
                              const planner::PlannerParams& params, const MpcConfig& config,
                              std::unique_ptr<CycleInitializer> initializer)
@@ -85,7 +94,14 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
 
   RefreshingProvider provider(updates, prev, t_next, config_.alpha, problem->initialStateTarget(), report);
   planner::SolverOptions options = config_.solver;
-  if (!prev) options.max_iterations = std::max(options.max_iterations, config_.first_cycle_max_iterations);
+  if (!prev) {
+    // From the naive guess: Ipopt's cold start and adaptive barrier converge in fewer iterations.
+    options.max_iterations = std::max(options.max_iterations, config_.first_cycle_max_iterations);
+    options.warm_start = false;
+    options.ipopt_options.erase(std::remove_if(options.ipopt_options.begin(), options.ipopt_options.end(),
+                                               [](const auto& kv) { return kv.first == "mu_strategy"; }),
+                                options.ipopt_options.end());
+  }
   const bool duals = config_.reuse_duals && prev && last_point_.lambda.size() == static_cast<size_t>(problem->numConstraints()) &&
                      last_point_.z_lower.size() == x0.size();
   const planner::SolveResult r = planner::solve(*problem, x0, options, config_.in_solver_updates ? &provider : nullptr,

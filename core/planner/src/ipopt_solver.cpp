@@ -115,7 +115,12 @@ class Tnlp final : public Ipopt::TNLP {
     stats_->per_iteration.push_back(rec);
     if (provider_) {
       InitialStateTarget target = problem_.initialStateTarget();
-      if (provider_->update(iter, &target)) problem_.setInitialStateTarget(target);
+      if (provider_->update(iter, &target)) {
+        problem_.setInitialStateTarget(target);
+        // The best iterate so far was scored against the old initial state: score it again, so
+        // an iterate is only returned for being feasible with respect to the newest state.
+        if (!best_x.empty()) best_violation = problem_.maxViolation(best_x.data());
+      }
     }
     if (options_.max_wall_time_s > 0.0 && rec.wall_ms > 1000.0 * options_.max_wall_time_s) return false;
     return true;

@@ -42,11 +42,17 @@ class RecedingHeuristic final : public CycleInitializer {
   }
 };
 
+// The refinement's Ipopt settings: a warm start from the initializer's guess (small bound pushes,
+// barrier parameter 1e-4) with the monotone barrier update. Measured with stride_mpc_chain (20
+// perfect-tracking trot cycles, N = 10): 20 of 20 refinements within 5e-2 against 16 of 20 for
+// Ipopt's cold start with its adaptive barrier.
+planner::SolverOptions refinementSolverOptions();
+
 struct MpcConfig {
   GaitConfig gait;
   PredictionGains alpha;
   SegmentLimits limits;
-  planner::SolverOptions solver;   // max_iterations = N
+  planner::SolverOptions solver = refinementSolverOptions();  // max_iterations = N
   double accept_max_violation = 5e-2;  // a plan whose worst constraint violation is above this is not used
                                        // (rows are SI: m, m/s^2 for the 1/m-scaled dynamics, ...)
   int first_cycle_max_iterations = 200;  // without a previous plan (start, or after it ran out): the

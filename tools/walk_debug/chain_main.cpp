@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
   double period = 0.1, goal_x = 3.0, accept = 5e-2;
   planner::SolverOptions test = mpc::refinementSolverOptions();
   bool reuse_duals = false;
+  int stale = 0;  // the refinement under test starts from the plan this many cycles older (fallbacks)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -75,6 +76,7 @@ int main(int argc, char** argv) {
     else if (a == "--exact-hessian") test.exact_hessian = true;
     else if (a == "--reuse-duals") reuse_duals = true;
     else if (a == "--cold") test = planner::SolverOptions{};
+    else if (a == "--stale") stale = std::stoi(next());
     else if (a == "--warm-mu") {
       test.warm_start = true;
       test.warm_start_mu = std::stod(next());
@@ -123,12 +125,27 @@ int main(int argc, char** argv) {
     return 1;
   }
   auto plan = planOf(*problem, r, 0.0, 0);
+  std::vector<std::shared_ptr<mpc::MpcPlan>> history{plan};
   planner::PrimalDual duals = r.point;
   int accepted = 0;
   std::vector<double> viol, ms, guess;
   for (int k = 1; k <= cycles; ++k) {
     const double t_next = k * period;
     const mpc::Measurement now = fromPlan(*plan, t_next - 0.5 * period);
+    const mpc::MpcPlan* base = history[history.size() - 1 - std::min<size_t>(history.size() - 1, static_cast<size_t>(stale))].get();
+    if (stale > 0) {
+      // As after fallbacks: the older plan predicts and seeds this cycle's refinement.
+      const planner::BaseState pred_old = mpc::predictBase(*base, t_next, now, mpc::PredictionGains{});
+      const planner::Task task_old = mpc::nextTask(base, t_next, now, pred_old, mpc::segmentGoal(pred_old, user, limits, &clamped),
+                                                   flat, gait, model, params);
+      planner::TrajectoryProblem p_old(model, params, task_old);
+      const std::vector<double> x_old = mpc::heuristicGuess(p_old, base, t_next);
+      std::string go;
+      const double vo = p_old.maxViolation(x_old.data(), &go);
+      const planner::SolveResult ts = planner::solve(p_old, x_old, test);
+      std::printf("cycle %2d stale %d: guess %.3g (%s) -> %.3g (%s)\n", k, stale, vo, go.c_str(), ts.stats.final_inf_pr,
+                  ts.stats.worst_group.c_str());
+    }
     const planner::BaseState predicted = mpc::predictBase(*plan, t_next, now, mpc::PredictionGains{});
     const planner::Goal g = mpc::segmentGoal(predicted, user, limits, &clamped);
     task = mpc::nextTask(plan.get(), t_next, now, predicted, g, flat, gait, model, params);
@@ -156,6 +173,7 @@ int main(int argc, char** argv) {
       break;
     }
     plan = planOf(*problem, r, t_next, k);
+    history.push_back(plan);
     duals = r.point;
   }
   const runtime::Summary3 v = runtime::summarize(viol), t = runtime::summarize(ms), g0 = runtime::summarize(guess);

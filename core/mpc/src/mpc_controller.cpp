@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace stride::mpc {
@@ -50,6 +51,24 @@ planner::SolverOptions refinementSolverOptions() {
   o.warm_start_mu = 1e-4;
   o.ipopt_options.emplace_back("mu_strategy", "monotone");
   return o;
+}
+
+std::vector<std::pair<std::string, double>> groupViolations(const planner::TrajectoryProblem& problem, const std::vector<double>& x) {
+  const size_t m = static_cast<size_t>(problem.numConstraints());
+  std::vector<double> g(m), lo(m), hi(m);
+  problem.constraints(x.data(), g.data());
+  problem.constraintBounds(lo.data(), hi.data());
+  std::vector<std::pair<std::string, double>> out;
+  for (const planner::RowGroup& grp : problem.rowGroups()) {
+    double worst = 0.0;
+    for (int i = grp.begin; i < grp.begin + grp.count; ++i) {
+      const size_t k = static_cast<size_t>(i);
+      const double v = std::max({0.0, lo[k] - g[k], g[k] - hi[k]});
+      worst = std::isfinite(v) ? std::max(worst, v) : std::numeric_limits<double>::infinity();
+    }
+    out.emplace_back(grp.name, worst);
+  }
+  return out;
 }
 
 MpcController::MpcController(const robot::RobotDescription& robot, const planner::PlannerModel& model,
@@ -108,10 +127,19 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
                                                 duals ? &last_point_ : nullptr);
   report->stats = r.stats;
   const bool finite = std::isfinite(r.stats.final_inf_pr) && std::isfinite(r.stats.final_cost);
-  if (!finite || !(r.stats.final_inf_pr <= config_.accept_max_violation)) {
-    report->reason = "violation " + std::to_string(r.stats.final_inf_pr) + " in " + r.stats.worst_group + " (" +
-                     r.stats.status + ")";
+  if (!finite) {
+    report->reason = "non-finite result (" + r.stats.status + ")";
     return nullptr;
+  }
+  if (!(r.stats.final_inf_pr <= config_.accept_max_violation)) {
+    for (const auto& [group, v] : groupViolations(*problem, r.point.x)) {
+      const double limit = config_.acceptLimit(group);
+      if (!(v <= limit)) {
+        report->reason = "violation " + std::to_string(v) + " in " + group + " (limit " + std::to_string(limit) + ", " +
+                         r.stats.status + ")";
+        return nullptr;
+      }
+    }
   }
   auto plan = std::make_shared<MpcPlan>();
   plan->t0 = t_next;

@@ -48,13 +48,28 @@ class RecedingHeuristic final : public CycleInitializer {
 // Ipopt's cold start with its adaptive barrier.
 planner::SolverOptions refinementSolverOptions();
 
+// Each row group's largest violation of its bounds at x, in the problem's group order.
+std::vector<std::pair<std::string, double>> groupViolations(const planner::TrajectoryProblem& problem, const std::vector<double>& x);
+
 struct MpcConfig {
   GaitConfig gait;
   PredictionGains alpha;
   SegmentLimits limits;
   planner::SolverOptions solver = refinementSolverOptions();  // max_iterations = N
-  double accept_max_violation = 5e-2;  // a plan whose worst constraint violation is above this is not used
-                                       // (rows are SI: m, m/s^2 for the 1/m-scaled dynamics, ...)
+  // A refined plan is used when each constraint group's worst violation is within its limit (rows
+  // are SI: m, rad, m/s; m/s^2 for the 1/m-scaled dynamics; the superquadric's value; forces in
+  // units of m g). The dynamics and acceleration-continuity limits (0.5 m/s^2: 26 N on 52 kg)
+  // sit below what converged plans show between their 0.1 s collocation points (~60 N), and the
+  // WBC's feedback absorbs them; the initial state must hold to 2 cm (rad, m/s).
+  double accept_max_violation = 5e-2;  // groups without a limit of their own
+  std::vector<std::pair<std::string, double>> accept_group_limits = {
+      {"dynamics", 0.5}, {"base_acceleration_continuity", 0.5}, {"range_of_motion", 0.15},
+      {"goal", 0.1},     {"initial_base", 0.02},                {"initial_feet", 0.02}};
+  double acceptLimit(const std::string& group) const {
+    for (const auto& [name, limit] : accept_group_limits)
+      if (name == group) return limit;
+    return accept_max_violation;
+  }
   int first_cycle_max_iterations = 200;  // without a previous plan (start, or after it ran out): the
                                          // robot stands meanwhile, so the first plan may take longer
   bool in_solver_updates = true;       // refresh the initial-state target at every iteration

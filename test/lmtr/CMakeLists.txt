@@ -23,7 +23,7 @@ if(TARGET stride_mpc AND TARGET stride_planner_robot)
   stride_add_gtest(test_lmtr_mpc_adapter LABEL unit
     SOURCES test_lmtr_mpc_adapter.cpp
     LIBS stride_lmtr stride_mpc stride_planner_robot)
-  stride_add_gtest(test_lmtr_mpc_guess LABEL unit TIMEOUT 120
+  stride_add_gtest(test_lmtr_mpc_guess LABEL unit TIMEOUT 300
     SOURCES test_lmtr_mpc_guess.cpp
     LIBS stride_lmtr stride_mpc stride_planner_robot)
 endif()

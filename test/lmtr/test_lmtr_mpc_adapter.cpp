@@ -60,8 +60,13 @@ TEST(LmtrMpcAdapter, PrepareAndGuessThroughTheCycleInterface) {
   adapter.options().repair_overlaps = false;
   const planner::Task unrepaired = cycle.prepare(task, mpc::UserGoal{1.0, 5.0, M_PI / 2});
   for (double o : unrepaired.gait.offsets) EXPECT_NEAR(o * 1.2, 0.2, 1e-9);
-  // gamma was the user goal brought within 1.1 m (the default): x's goal_dx (robot-relative forward) = 1.1.
+  // gamma is the user goal brought within 1.6 s x (speed now + 0.1 m/s) = 0.16 m of a standing
+  // robot (x's goal_dx, robot-relative forward); without the speed step within 1.1 m.
+  EXPECT_NEAR(adapter.lmtr().x()[lmtr::kChiDim], 0.16, 1e-9);
+  adapter.options().speed_step = 0.0;
+  cycle.prepare(task, mpc::UserGoal{1.0, 5.0, M_PI / 2});
   EXPECT_NEAR(adapter.lmtr().x()[lmtr::kChiDim], 1.1, 1e-9);
+  adapter.options().speed_step = 0.1;
   planner::TrajectoryProblem problem(pm, planner::PlannerParams{}, prepared);
   const std::vector<double> x0 = cycle.guess(problem, nullptr, 0.0);
   EXPECT_EQ(static_cast<int>(x0.size()), problem.numVariables());

@@ -151,3 +151,55 @@ TEST(LmtrMpcGuess, GaitRepairRemovesAFlightPhase) {
   EXPECT_NEAR(task.gait.offsets[3], 0.6, 1e-12);
   EXPECT_EQ(lmtr::repairGaitOverlaps(&task, 0.05), 0) << "a repaired schedule stays as it is";
 }
+
+// The runtime's MPC loop (the gait lmtr preset: 2.5 Hz, 1.2 s horizon, 30 iterations, duty 0.75
+// over 0.8 s cycles) with the shipped flat model, the plan tracked exactly (the paper's numerical
+// trials): every cycle hands over a plan, the robot covers 3.5 m in 8 s and the plans reach
+// 0.7 m/s. (Before the receding-horizon guess: 2 of 9 cycles accepted, then no plan.)
+TEST(LmtrMpcGuess, NominalMpcLoopWalksFourMetresAtSpeed) {
+  const robot::RobotDescription robot = robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath());
+  const planner::PlannerModel pm = planner::makePlannerModel(robot);
+  planner::PlannerParams params;
+  params.w_base_height = 10.0;
+  params.w_base_attitude = 10.0;
+  mpc::MpcConfig cfg;
+  cfg.gait.horizon = 1.2;
+  cfg.gait.timing.duty_factor = 0.75;
+  cfg.gait.timing.cycle_factor = 1.0 / 3.0;
+  cfg.limits.max_distance = 0.7 * 1.2;
+  cfg.solver.max_iterations = 30;
+  mpc::MpcController controller(
+      robot, pm, params, cfg,
+      std::make_unique<lmtr::LmtrCycleInitializer>(lmtr::LmtrInitializer::fromFile(
+          std::string(STRIDE_SOURCE_DIR) + "/models/lmtr_flat_v1.lmtr", lmtr::TaskKind::kFlat)));
+  auto terrain = std::make_shared<terrain::FlatTerrain>(0.0);
+  const planner::Task stand = planner::standingTask(pm, terrain, 0.0, 0.0, 0.0);
+  mpc::Measurement now;
+  now.com = stand.start;
+  for (std::size_t i = 0; i < 4; ++i) {
+    now.foot[i] = stand.feet[i].position;
+    now.contact[i] = true;
+  }
+  std::shared_ptr<const mpc::MpcPlan> plan;
+  int accepted = 0;
+  double max_vx = 0.0;
+  const double period = 0.4;
+  for (int k = 0; k < 20; ++k) {
+    if (plan) now = nominal(*plan, k * period);
+    mpc::CycleReport report;
+    auto next = controller.cycle(k, (k + 1) * period, now, nullptr, mpc::UserGoal{4.0, 0.0, 0.0}, terrain, plan.get(), &report);
+    if (!next) {
+      ADD_FAILURE() << "cycle " << k << " rejected: " << report.reason;
+      ASSERT_TRUE(plan && plan->covers((k + 2) * period)) << "no plan left";
+      continue;
+    }
+    ++accepted;
+    plan = next;
+    for (double t = 0.0; t <= period; t += 0.02) max_vx = std::max(max_vx, plan->sample(plan->t0 + t).base_linear_velocity.x());
+  }
+  const double x_end = plan->sample(plan->t0 + period).base_position.x();
+  std::printf("nominal LMTR MPC: %d/20 cycles accepted, x %.2f m after 8 s, planned vx max %.2f m/s\n", accepted, x_end, max_vx);
+  EXPECT_EQ(accepted, 20);
+  EXPECT_GT(x_end, 3.5);
+  EXPECT_GE(max_vx, 0.7);
+}

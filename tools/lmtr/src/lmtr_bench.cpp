@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -42,6 +43,12 @@ const char* kUsage =
     "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
     "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose]";
+
+double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
@@ -211,7 +218,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
     eo.seed = o.seed;
 
     // Decoder (look-up + decode) time on the x of real tasks.
-    std::vector<double> decode_ms;
+    std::vector<double> decode_ms, decode_cpu_ms;
     {
       const ShTask sh = sampleShTask(eo, 0);
       const ExpertSegment seg = segmentTask(sh, initialTask(model, sh), 0.0, eo, params);
@@ -219,9 +226,11 @@ int runLmtrBench(const std::vector<std::string>& args) {
       lmtr::encodeTask(seg.task, seg.gamma, seg.features, o.kind, x);
       for (int r = 0; r < o.decoder_runs; ++r) {
         x[2] = 0.001 * (r % 100);
+        const double c0 = threadCpuMs();
         const auto t0 = std::chrono::steady_clock::now();
         lmtr_init->decodeX(x);
         decode_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        decode_cpu_ms.push_back(threadCpuMs() - c0);
       }
     }
     json decoder{{"name", "lmtr_decoder"},
@@ -229,6 +238,11 @@ int runLmtrBench(const std::vector<std::string>& args) {
                  {"median_ms", percentile(decode_ms, 0.5)},
                  {"p99_ms", percentile(decode_ms, 0.99)},
                  {"max_ms", percentile(decode_ms, 1.0)},
+                 // CPU time of this thread per call: what the call costs, without the time the
+                 // thread spent preempted on a loaded machine (wall-clock p99/max include that).
+                 {"cpu_median_ms", percentile(decode_cpu_ms, 0.5)},
+                 {"cpu_p99_ms", percentile(decode_cpu_ms, 0.99)},
+                 {"cpu_max_ms", percentile(decode_cpu_ms, 1.0)},
                  {"pairs", lmtr_init->model().numPairs()},
                  {"x_dim", lmtr_init->model().x_dim},
                  {"tau_dim", lmtr_init->model().tau_dim}};
@@ -317,6 +331,18 @@ int runLmtrBench(const std::vector<std::string>& args) {
     fig7["iterations_ratio_lmtr_over_heuristic_median"] = percentile(ratio, 0.5);
     const double mean_l = fig7["lmtr"]["iterations_to_acceptable_mean"], mean_h = fig7["heuristic"]["iterations_to_acceptable_mean"];
     fig7["iterations_ratio_of_means"] = mean_h > 0 ? mean_l / mean_h : -1.0;
+    // Ratio of mean iterations to each threshold (runs that got there), and the solver settings
+    // both initializers were refined with.
+    json ratio_by = json::object();
+    for (const auto& [key, lv] : fig7["lmtr"]["iterations_to_inf_pr"].items()) {
+      const double l = lv["mean"], h = fig7["heuristic"]["iterations_to_inf_pr"][key]["mean"];
+      ratio_by[key] = json{{"ratio_of_means", h > 0 && l >= 0 ? l / h : -1.0}, {"lmtr_never", lv["never"]},
+                           {"heuristic_never", fig7["heuristic"]["iterations_to_inf_pr"][key]["never"]}};
+    }
+    fig7["ratio_by_threshold"] = ratio_by;
+    json ipopt = json::object();
+    for (const auto& [name, value] : o.ipopt_options) ipopt[name] = value;
+    fig7["ipopt_options"] = ipopt;
     fig7["at_most_half"] = mean_h > 0 && mean_l >= 0 && mean_l <= 0.5 * mean_h &&
                            fig7["lmtr"]["never_acceptable"].get<int>() <= fig7["heuristic"]["never_acceptable"].get<int>();
 

@@ -131,6 +131,7 @@ int main(int argc, char** argv) {
     else if (a == "--speed") speed = std::stod(v);
     else if (a == "--gamma") gamma_distance = std::stod(v);
     else if (a == "--duty") duty = std::stod(v);
+    else if (a == "--speed-step") lo.speed_step = std::stod(v);
     else if (a == "--cycle-factor") cycle_factor = std::stod(v);
     else {
       std::fprintf(stderr, "stride_lmtr_replay: unknown option '%s'\n", a.c_str());

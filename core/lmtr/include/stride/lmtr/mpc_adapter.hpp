@@ -37,6 +37,8 @@ struct LmtrCycleOptions {
   bool make_base_c2 = false;
   bool fit_forces = true;
   double force_ridge = 1e-3;
+  double speed_step = 0.1;   // m/s: gamma asks for at most this much more speed than the start's (0: off)
+  double gamma_lead = 1.6;   // s: the expert data's gamma lead (stride_lmtr_gen --gamma-lead)
 };
 
 class LmtrCycleInitializer final : public mpc::CycleInitializer {
@@ -52,7 +54,15 @@ class LmtrCycleInitializer final : public mpc::CycleInitializer {
     InitializerInput in;
     in.task = task;
     const double dx = goal.x - task.start.position.x(), dy = goal.y - task.start.position.y();
-    const double d = std::hypot(dx, dy), s = d > gamma_max_distance_ ? gamma_max_distance_ / d : 1.0;
+    // The expert's gamma is its intended pose gamma_lead s ahead, so its distance asks for a
+    // speed: ask for at most speed_step more than the robot has now (a standing robot is not asked
+    // to reach full speed within one segment), within gamma_max_distance.
+    double reach = gamma_max_distance_;
+    if (options_.speed_step > 0.0) {
+      const double v = std::hypot(task.start.linear_velocity.x(), task.start.linear_velocity.y());
+      reach = std::min(reach, options_.gamma_lead * (v + options_.speed_step));
+    }
+    const double d = std::hypot(dx, dy), s = d > reach ? reach / d : 1.0;
     in.gamma = Pose2{task.start.position.x() + s * dx, task.start.position.y() + s * dy, goal.yaw};
     if (features_) in.features = features_(task);
     last_gamma_ = in.gamma;

@@ -19,4 +19,11 @@ $train --dataset "$work/terrain_s1" --out "$root/models/lmtr_terrain_v1.lmtr" \
 
 # Held-out tasks (seed 1000, not used in training).
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 10 --cycles 3 --max-iter 60 \
+  --ipopt bound_push=1e-6 --ipopt bound_frac=1e-6 \
   --out-json "$root/models/lmtr_flat_v1.fig7.json" --png "$root/models/lmtr_flat_v1.fig7.png"
+
+# Faster expert data for the MPC (0.2 s replanning, 0.25-0.85 m/s; generation resumes when re-run):
+#   "$gen" --kind flat --out "$work/flat_v3" --tasks 600 --of 12 --jobs 2 --seed 11 --segments 10 \
+#     --replan-period 0.2 --speed-min 0.25 --speed-max 0.85 --lateral-max 0.15 --yaw-max-deg 15
+#   /usr/bin/python3 "$root/tools/lmtr/lmtr_dataset.py" "$work/flat_v3_sub" --subset-of "$work/flat_v3"
+# (a model on it plus flat_s3 did not beat lmtr_flat_v1 in Fig. 7; see models/README.md)

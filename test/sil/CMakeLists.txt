@@ -12,3 +12,7 @@ if(TARGET stride_perception_runtime)
                    LIBS stride_perception_runtime stride_scenario nlohmann_json::nlohmann_json TIMEOUT 900)
   add_dependencies(test_perceptive stride_sim stride_onboard)
 endif()
+
+# LMTR on flat ground (gait lmtr, shipped flat model): 4 m, 0.7 m/s, 2.5 Hz replanning.
+stride_add_gtest(test_lmtr_sil LABEL sil SOURCES test_lmtr_sil.cpp LIBS nlohmann_json::nlohmann_json TIMEOUT 300)
+add_dependencies(test_lmtr_sil stride_sil stride_sim stride_onboard)

@@ -133,10 +133,22 @@ struct Curves {
         if (it == run.end()) ++missed;
         else got.push_back(static_cast<double>(it - run.begin()));
       }
+      // Settled: the first iteration from which inf_pr stays at or below the threshold to the
+      // end of the run (a run that dips below and diverges again does not count as there).
+      std::vector<double> settled;
+      int unsettled = 0;
+      for (const auto& run : inf_pr) {
+        int from = static_cast<int>(run.size());
+        while (from > 0 && run[static_cast<std::size_t>(from - 1)] <= th) --from;
+        if (from == static_cast<int>(run.size())) ++unsettled;
+        else settled.push_back(from);
+      }
       char key[16];
       std::snprintf(key, sizeof(key), "%.0e", th);
       by_threshold[key] = json{{"mean", got.empty() ? -1.0 : std::accumulate(got.begin(), got.end(), 0.0) / static_cast<double>(got.size())},
-                               {"median", percentile(got, 0.5)}, {"never", missed}};
+                               {"median", percentile(got, 0.5)}, {"never", missed},
+                               {"settled_mean", settled.empty() ? -1.0 : std::accumulate(settled.begin(), settled.end(), 0.0) / static_cast<double>(settled.size())},
+                               {"settled_median", percentile(settled, 0.5)}, {"never_settled", unsettled}};
     }
     return json{{"iterations_to_inf_pr", by_threshold},{"runs", cost.size()},
                 {"converged", converged},
@@ -336,8 +348,12 @@ int runLmtrBench(const std::vector<std::string>& args) {
     json ratio_by = json::object();
     for (const auto& [key, lv] : fig7["lmtr"]["iterations_to_inf_pr"].items()) {
       const double l = lv["mean"], h = fig7["heuristic"]["iterations_to_inf_pr"][key]["mean"];
+      const double ls = lv["settled_mean"], hs = fig7["heuristic"]["iterations_to_inf_pr"][key]["settled_mean"];
       ratio_by[key] = json{{"ratio_of_means", h > 0 && l >= 0 ? l / h : -1.0}, {"lmtr_never", lv["never"]},
-                           {"heuristic_never", fig7["heuristic"]["iterations_to_inf_pr"][key]["never"]}};
+                           {"heuristic_never", fig7["heuristic"]["iterations_to_inf_pr"][key]["never"]},
+                           {"settled_ratio_of_means", hs > 0 && ls >= 0 ? ls / hs : -1.0},
+                           {"lmtr_never_settled", lv["never_settled"]},
+                           {"heuristic_never_settled", fig7["heuristic"]["iterations_to_inf_pr"][key]["never_settled"]}};
     }
     fig7["ratio_by_threshold"] = ratio_by;
     json ipopt = json::object();

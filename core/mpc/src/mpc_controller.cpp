@@ -1,9 +1,7 @@
 #include "stride/mpc/mpc_controller.hpp"
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <stdexcept>
 
 namespace stride::mpc {
@@ -47,28 +45,7 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 planner::SolverOptions refinementSolverOptions() {
   planner::SolverOptions o;
   o.max_iterations = 10;
-  o.warm_start = true;
-  o.warm_start_mu = 1e-4;
-  o.ipopt_options.emplace_back("mu_strategy", "monotone");
   return o;
-}
-
-std::vector<std::pair<std::string, double>> groupViolations(const planner::TrajectoryProblem& problem, const std::vector<double>& x) {
-  const size_t m = static_cast<size_t>(problem.numConstraints());
-  std::vector<double> g(m), lo(m), hi(m);
-  problem.constraints(x.data(), g.data());
-  problem.constraintBounds(lo.data(), hi.data());
-  std::vector<std::pair<std::string, double>> out;
-  for (const planner::RowGroup& grp : problem.rowGroups()) {
-    double worst = 0.0;
-    for (int i = grp.begin; i < grp.begin + grp.count; ++i) {
-      const size_t k = static_cast<size_t>(i);
-      const double v = std::max({0.0, lo[k] - g[k], g[k] - hi[k]});
-      worst = std::isfinite(v) ? std::max(worst, v) : std::numeric_limits<double>::infinity();
-    }
-    out.emplace_back(grp.name, worst);
-  }
-  return out;
 }
 
 MpcController::MpcController(const robot::RobotDescription& robot, const planner::PlannerModel& model,
@@ -113,14 +90,10 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
 
   RefreshingProvider provider(updates, prev, t_next, config_.alpha, problem->initialStateTarget(), report);
   planner::SolverOptions options = config_.solver;
-  if (!prev) {
-    // From the naive guess: Ipopt's cold start and adaptive barrier converge in fewer iterations.
-    options.max_iterations = std::max(options.max_iterations, config_.first_cycle_max_iterations);
-    options.warm_start = false;
-    options.ipopt_options.erase(std::remove_if(options.ipopt_options.begin(), options.ipopt_options.end(),
-                                               [](const auto& kv) { return kv.first == "mu_strategy"; }),
-                                options.ipopt_options.end());
-  }
+  // A capped refinement returns its best iterate by the measure plans are accepted by.
+  options.best_iterate_group_limits = config_.accept_group_limits;
+  options.best_iterate_default_limit = config_.accept_max_violation;
+  if (!prev) options.max_iterations = std::max(options.max_iterations, config_.first_cycle_max_iterations);
   const bool duals = config_.reuse_duals && prev && last_point_.lambda.size() == static_cast<size_t>(problem->numConstraints()) &&
                      last_point_.z_lower.size() == x0.size();
   const planner::SolveResult r = planner::solve(*problem, x0, options, config_.in_solver_updates ? &provider : nullptr,
@@ -131,15 +104,14 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
     report->reason = "non-finite result (" + r.stats.status + ")";
     return nullptr;
   }
-  if (!(r.stats.final_inf_pr <= config_.accept_max_violation)) {
-    for (const auto& [group, v] : groupViolations(*problem, r.point.x)) {
-      const double limit = config_.acceptLimit(group);
-      if (!(v <= limit)) {
-        report->reason = "violation " + std::to_string(v) + " in " + group + " (limit " + std::to_string(limit) + ", " +
-                         r.stats.status + ")";
-        return nullptr;
-      }
-    }
+  std::string group;
+  double violation = 0.0;
+  const double relative = problem->relativeViolation(r.point.x.data(), config_.accept_group_limits,
+                                                     config_.accept_max_violation, &group, &violation);
+  if (!(relative <= 1.0)) {
+    report->reason = "violation " + std::to_string(violation) + " in " + group + " (" +
+                     std::to_string(relative) + " x its limit, " + r.stats.status + ")";
+    return nullptr;
   }
   auto plan = std::make_shared<MpcPlan>();
   plan->t0 = t_next;

@@ -119,7 +119,7 @@ class Tnlp final : public Ipopt::TNLP {
         problem_.setInitialStateTarget(target);
         // The best iterate so far was scored against the old initial state: score it again, so
         // an iterate is only returned for being feasible with respect to the newest state.
-        if (!best_x.empty()) best_violation = problem_.maxViolation(best_x.data());
+        if (!best_x.empty()) best_violation = score(best_x.data());
       }
     }
     if (options_.max_wall_time_s > 0.0 && rec.wall_ms > 1000.0 * options_.max_wall_time_s) return false;
@@ -169,7 +169,7 @@ class Tnlp final : public Ipopt::TNLP {
       std::fill(scratch_x_.begin(), scratch_x_.end(), dx->Scalar());
     else
       std::copy(dx->Values(), dx->Values() + dx->Dim(), scratch_x_.begin());
-    const double v = problem_.maxViolation(scratch_x_.data());
+    const double v = score(scratch_x_.data());
     if (std::isfinite(v) && v < best_violation) {
       best_violation = v;
       best_x = scratch_x_;
@@ -177,6 +177,16 @@ class Tnlp final : public Ipopt::TNLP {
     }
   }
   std::vector<double> scratch_x_;
+
+ public:
+  // The measure the best iterate is chosen by (see SolverOptions::best_iterate_default_limit).
+  double score(const double* x) const {
+    if (options_.best_iterate_default_limit > 0.0)
+      return problem_.relativeViolation(x, options_.best_iterate_group_limits, options_.best_iterate_default_limit);
+    return problem_.maxViolation(x);
+  }
+
+ private:
   TrajectoryProblem& problem_;
   const std::vector<double>& x0_;
   const SolverOptions& options_;
@@ -333,7 +343,7 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
                   st == Ipopt::Feasible_Point_Found;
   result.stats.converged = ok && result.stats.final_inf_pr <= options.constraint_tolerance;
   if (!result.stats.converged && options.return_best_iterate && nlp->best_iteration >= 0 &&
-      nlp->best_violation < result.stats.final_inf_pr) {
+      nlp->best_violation < nlp->score(result.point.x.data())) {
     // An earlier iterate was more feasible than the last one: return it (the status stays
     // Ipopt's, converged stays false). Its multipliers are not at hand, so the point carries no
     // duals (a warm start from it is primal only).

@@ -717,6 +717,32 @@ double TrajectoryProblem::maxViolation(const double* x, std::string* group) cons
   return worst;
 }
 
+double TrajectoryProblem::relativeViolation(const double* x, const std::vector<std::pair<std::string, double>>& group_limits,
+                                            double default_limit, std::string* group, double* violation) const {
+  std::vector<double> g(num_rows_);
+  constraints(x, g.data());
+  double worst = 0.0, worst_abs = 0.0;
+  const RowGroup* worst_group = nullptr;
+  for (const RowGroup& gr : groups_) {
+    double limit = default_limit;
+    for (const auto& [name, l] : group_limits)
+      if (name == gr.name) limit = l;
+    for (int r = gr.begin; r < gr.begin + gr.count; ++r) {
+      const double v = std::max({impl_->g_lo[r] - g[r], g[r] - impl_->g_hi[r], 0.0});
+      const double rel = std::isfinite(v) ? v / limit : std::numeric_limits<double>::infinity();
+      if (rel > worst || !std::isfinite(rel)) {
+        worst = rel;
+        worst_abs = v;
+        worst_group = &gr;
+        if (!std::isfinite(rel)) break;
+      }
+    }
+  }
+  if (group) *group = worst_group ? worst_group->name : "";
+  if (violation) *violation = worst_abs;
+  return worst;
+}
+
 // ---------------------------------------------------------------------------------------------
 double TrajectoryProblem::cost(const double* x) const {
   const ProblemLayout& L = *layout_;

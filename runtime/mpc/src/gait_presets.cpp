@@ -22,10 +22,10 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     p.gait.timing.duty_factor = 0.5;
     p.gait.timing.cycle_factor = 0.5;  // cycle 0.6 s
     p.gait.timing.offsets = {0.02, 0.27, 0.27, 0.02};
-    // Measured with stride_walk_debug on flat_goal_3m: 0.25 m/s and 50 iterations reach the 3 m
-    // goal without a fall (0.35 m/s fell at 6.5 s; 30 iterations fail too many cycles).
+    // Measured with stride_sil on flat_goal_3m (lockstep): 20 iterations reach the 3 m goal with
+    // no fallback cycle (solve p50 105 ms, p99 162 ms); 10 fall (most refinements rejected).
     p.max_speed_mps = 0.25;
-    p.max_iterations = 50;
+    p.max_iterations = 20;
   }
   if (gait == scenario::Gait::Lmtr) {
     // LMTR (paper Sec. IV-B.b: 1.2 s horizons replanned at 2-3.3 Hz, 0.7 m/s). The model's tau is
@@ -38,7 +38,7 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     p.gait.timing.duty_factor = 0.75;
     p.gait.timing.cycle_factor = 1.0 / 3.0;
     p.max_speed_mps = 0.7;
-    p.max_iterations = 30;
+    p.max_iterations = 50;
   }
   if (rate_hz > 0.0) p.rate_hz = rate_hz;
   return p;

@@ -42,14 +42,12 @@ class RecedingHeuristic final : public CycleInitializer {
   }
 };
 
-// The refinement's Ipopt settings: a warm start from the initializer's guess (small bound pushes,
-// barrier parameter 1e-4) with the monotone barrier update. Measured with stride_mpc_chain (20
-// perfect-tracking trot cycles, N = 10): 20 of 20 refinements within 5e-2 against 16 of 20 for
-// Ipopt's cold start with its adaptive barrier.
+// The refinement's Ipopt settings: Ipopt's own start (bound push, adaptive barrier) from the
+// initializer's guess, with the planner's best-iterate return scored like acceptance. A warm start
+// (barrier 1e-4, monotone) did better on perfect-tracking chains (stride_mpc_chain: 20 of 20
+// against 16 of 20) but worse in closed loop: the SIL trot at 50 iterations fell with it and
+// reached the goal without a fallback cycle without it.
 planner::SolverOptions refinementSolverOptions();
-
-// Each row group's largest violation of its bounds at x, in the problem's group order.
-std::vector<std::pair<std::string, double>> groupViolations(const planner::TrajectoryProblem& problem, const std::vector<double>& x);
 
 struct MpcConfig {
   GaitConfig gait;
@@ -65,11 +63,7 @@ struct MpcConfig {
   std::vector<std::pair<std::string, double>> accept_group_limits = {
       {"dynamics", 0.5}, {"base_acceleration_continuity", 0.5}, {"range_of_motion", 0.15},
       {"goal", 0.1},     {"initial_base", 0.02},                {"initial_feet", 0.02}};
-  double acceptLimit(const std::string& group) const {
-    for (const auto& [name, limit] : accept_group_limits)
-      if (name == group) return limit;
-    return accept_max_violation;
-  }
+
   int first_cycle_max_iterations = 200;  // without a previous plan (start, or after it ran out): the
                                          // robot stands meanwhile, so the first plan may take longer
   bool in_solver_updates = true;       // refresh the initial-state target at every iteration

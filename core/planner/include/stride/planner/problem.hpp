@@ -126,6 +126,10 @@ class TrajectoryProblem {
 
   // Largest violation of the constraint bounds at x, and the group it is in.
   double maxViolation(const double* x, std::string* group = nullptr) const;
+  // The largest violation relative to a limit per group (by name; other groups: default_limit):
+  // <= 1 when every group is within its limit. *group, *violation: where, and the absolute value.
+  double relativeViolation(const double* x, const std::vector<std::pair<std::string, double>>& group_limits,
+                           double default_limit, std::string* group = nullptr, double* violation = nullptr) const;
 
  private:
   struct Impl;

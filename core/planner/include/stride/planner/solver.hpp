@@ -52,6 +52,10 @@ struct SolverOptions {
   // worse, e.g. when the iteration cap stops Ipopt between a feasible iterate and a worse one
   // (MPC cycles with N = 10). The status stays Ipopt's.
   bool return_best_iterate = true;
+  // With best_iterate_default_limit > 0, "least violating" is measured relative to per-group
+  // limits (TrajectoryProblem::relativeViolation), the way a caller that accepts by group judges.
+  std::vector<std::pair<std::string, double>> best_iterate_group_limits;
+  double best_iterate_default_limit = 0.0;
   // Warm start: small bound pushes and mu_init = warm_start_mu; with duals of matching sizes also
   // Ipopt's warm_start_init_point (primal and dual start).
   bool warm_start = false;

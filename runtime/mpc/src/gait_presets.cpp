@@ -38,7 +38,7 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     p.gait.timing.duty_factor = 0.75;
     p.gait.timing.cycle_factor = 1.0 / 3.0;
     p.max_speed_mps = 0.7;
-    p.max_iterations = 50;
+    p.max_iterations = 30;
   }
   if (rate_hz > 0.0) p.rate_hz = rate_hz;
   return p;

@@ -521,8 +521,22 @@ int main(int argc, char** argv) {
     if (args.depth)
       depth = std::make_unique<DepthPublisher>(sim, &lcm, args.seed ? *args.seed : scenario.noise.seed,
                                                args.noise && scenario.noise.enabled, args.mode == "realtime");
+    // The first sim time the base stands within the goal tolerance (0.10 m, 10 deg) of the final
+    // goal: "reached" in time, for speeds that leave out standing at the goal.
+    const auto final_goal = stride::scenario::finalGoal(scenario);
+    double goal_reached_at = -1.0;
+    auto trackGoal = [&]() {
+      if (!final_goal || goal_reached_at >= 0.0) return;
+      const auto& b = sim.state();
+      const double w = b.base_quat[0], x = b.base_quat[1], y = b.base_quat[2], z = b.base_quat[3];
+      const double yaw_deg = std::atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)) * 180 / M_PI;
+      if (std::hypot(b.base_pos[0] - final_goal->x, b.base_pos[1] - final_goal->y) < 0.10 &&
+          std::abs(std::remainder(yaw_deg - final_goal->yaw_deg, 360.0)) < 10.0)
+        goal_reached_at = sim.simTime();
+    };
     // Depth of tick n goes out before state n: a runtime that fuses on state time has it in time.
     auto publishState = [&]() {
+      trackGoal();
       if (depth) depth->publishIfDue();
       // Fault injection: a dropped state is not published (state 0 always is: the handshake).
       current_dropped = faults.state_drop > 0.0 && sim.seq() > 0 && drop_rng.uniform01() < faults.state_drop;
@@ -668,6 +682,7 @@ int main(int argc, char** argv) {
     if (const auto goal = stride::scenario::finalGoal(scenario)) {
       j["goal_distance_m"] = std::hypot(st.base_pos[0] - goal->x, st.base_pos[1] - goal->y);
       j["goal_yaw_error_deg"] = std::remainder(yaw * 180 / M_PI - goal->yaw_deg, 360.0);
+      j["goal_reached_at_s"] = goal_reached_at >= 0.0 ? nlohmann::json(goal_reached_at) : nlohmann::json(nullptr);
     } else {
       j["goal_distance_m"] = nullptr;
       j["goal_yaw_error_deg"] = nullptr;

@@ -12,10 +12,10 @@ TEST(Walking, TrotReachesAGoalThreeMetresAheadWithoutFalling) {
   const SilRun r = sil("--scenario " + scenario("flat_goal_3m.yaml") + " --gait trot --no-depth");
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto& j = r.report;
-  std::printf("trot 3 m: reached %d fell %d distance %.2f m mean %.2f max %.2f m/s, rmse %.1f mm %.2f deg, cycles %d "
-              "replans %d fallbacks %d, solve p50 %.0f ms, rtf %.2f\n",
+  std::printf("trot 3 m: reached %d fell %d distance %.2f m mean %.2f (to the goal %s) max %.2f m/s, rmse %.1f mm %.2f deg, "
+              "cycles %d replans %d fallbacks %d, solve p50 %.0f ms, rtf %.2f\n",
               j["reached_goal"].get<bool>(), j["fell"].get<bool>(), j["distance_m"].get<double>(),
-              j["mean_speed_mps"].get<double>(), j["max_speed_mps"].get<double>(), 1000 * j["base_pos_rmse_m"].get<double>(),
+              j["mean_speed_mps"].get<double>(), j["mean_speed_to_goal_mps"].dump().c_str(), j["max_speed_mps"].get<double>(), 1000 * j["base_pos_rmse_m"].get<double>(),
               j["base_rot_rmse_deg"].get<double>(), j["onboard"]["mpc_cycles"].get<int>(), j["replans"].get<int>(),
               j["fallbacks"].get<int>(), j["solve_ms"]["p50"].get<double>(), j["real_time_factor"].get<double>());
   EXPECT_TRUE(j["mpc_active"].get<bool>());
@@ -27,7 +27,9 @@ TEST(Walking, TrotReachesAGoalThreeMetresAheadWithoutFalling) {
   const int cycles = j["onboard"]["mpc_cycles"].get<int>();
   EXPECT_GT(cycles, 100);
   EXPECT_EQ(j["replans"].get<int>() + j["fallbacks"].get<int>(), cycles);
-  EXPECT_LT(j["fallbacks"].get<int>(), cycles / 2) << "most cycles hand over a plan";
+  EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
+  ASSERT_TRUE(j["mean_speed_to_goal_mps"].is_number()) << j.dump();
+  EXPECT_GE(j["mean_speed_to_goal_mps"].get<double>(), 0.3) << "walking speed from the first plan to the goal";
 }
 
 TEST(Walking, LockstepTrotIsDeterministic) {

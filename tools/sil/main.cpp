@@ -445,6 +445,15 @@ int main(int argc, char** argv) {
   const double distance = s.value("distance_m", 0.0);
   r["distance_m"] = distance;
   r["mean_speed_mps"] = sim_time > 0 ? distance / sim_time : 0.0;
+  // From the first MPC plan (walking starts at 1.5 s + one period) to the goal first reached:
+  // the walking speed, without the stand-up and the standing at the goal.
+  const nlohmann::json reached_at = s.value("goal_reached_at_s", nlohmann::json(nullptr));
+  const double walk_start = 1.5 + (o.contains("mpc_hz") && o["mpc_hz"].is_number() ? 1.0 / o["mpc_hz"].get<double>() : 0.0);
+  r["goal_reached_at_s"] = reached_at;
+  r["mean_speed_to_goal_mps"] =
+      walking && reached_at.is_number() && reached_at.get<double>() > walk_start
+          ? nlohmann::json(std::hypot(gx - sc.start.x, gy - sc.start.y) / (reached_at.get<double>() - walk_start))
+          : nlohmann::json(nullptr);
   r["max_speed_mps"] = o.value("max_speed_mps", 0.0);
   r["base_pos_rmse_m"] = o.value("base_pos_rmse_m", 0.0);
   r["base_rot_rmse_deg"] = o.value("base_rot_rmse_deg", 0.0);

@@ -22,9 +22,10 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     p.gait.timing.duty_factor = 0.5;
     p.gait.timing.cycle_factor = 0.5;  // cycle 0.6 s
     p.gait.timing.offsets = {0.02, 0.27, 0.27, 0.02};
-    // Measured with stride_sil on flat_goal_3m (lockstep): 20 iterations reach the 3 m goal with
-    // no fallback cycle (solve p50 105 ms, p99 162 ms); 10 fall (most refinements rejected).
-    p.max_speed_mps = 0.25;
+    // Measured with stride_sil on flat_goal_3m (lockstep): 20 iterations and 0.35 m/s reach the
+    // 3 m goal at 0.34 m/s with 2 of 135 cycles falling back (solve p50 75 ms, p99 172 ms);
+    // 10 iterations fall (most refinements rejected), so do 0.45 m/s.
+    p.max_speed_mps = 0.35;
     p.max_iterations = 20;
   }
   if (gait == scenario::Gait::Lmtr) {

@@ -8,7 +8,7 @@ stride_target_warnings(stride_perception)
 if(TARGET stride_elevation_terrain)
   add_library(stride_perception_runtime src/perception_runtime.cpp src/scene_truth.cpp)
   target_link_libraries(stride_perception_runtime PUBLIC stride_perception stride_elevation_terrain stride_lcm_types
-                        stride_scenario nlohmann_json::nlohmann_json Threads::Threads PRIVATE stride_timing LCM::lcm)
+                        stride_scenario nlohmann_json::nlohmann_json Threads::Threads PRIVATE stride_timing stride_hal LCM::lcm)
   stride_target_warnings(stride_perception_runtime)
   # The walking stack (runtime/mpc, configured before this folder) runs the perception thread.
   # Linked from here so runtime/mpc's CMakeLists.txt stays as it is (owner: the lead).

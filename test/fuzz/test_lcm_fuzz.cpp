@@ -357,8 +357,10 @@ std::int64_t sumOf(const nlohmann::json& by_reason) {
 
 }  // namespace
 
-TEST(LcmFuzz, SimAndOnboardSurviveRandomTruncatedAndForgedPayloads) {
-  const double fuzz_s = envDouble("STRIDE_FUZZ_SECONDS", 12.0);
+// gait "stand": the WBC alone; "trot": also the MPC and perception threads, which subscribe to
+// the depth channels (a forged string length there ended the process before raw decoding).
+void fuzzAgainst(const std::string& gait, double default_fuzz_s) {
+  const double fuzz_s = envDouble("STRIDE_FUZZ_SECONDS", default_fuzz_s);
   const auto seed = static_cast<std::uint64_t>(envDouble("STRIDE_FUZZ_SEED", 1.0));
   const int port = 20000 + static_cast<int>((getpid() * 31 + 11) % 30000);
   const std::string url = "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0";
@@ -383,7 +385,7 @@ TEST(LcmFuzz, SimAndOnboardSurviveRandomTruncatedAndForgedPayloads) {
                             tmp + "_sim.out");
   Children children;
   children.pids.push_back(sim.pid);
-  const Process onboard = spawn({kBin + "stride_onboard", "--lcm-url", url, "--scenario", kScenario, "--gait", "stand",
+  const Process onboard = spawn({kBin + "stride_onboard", "--lcm-url", url, "--scenario", kScenario, "--gait", gait,
                                  "--mode", "realtime", "--duration", "0", "--stream-end-timeout-s", "2"},
                                 tmp + "_onboard.out");
   children.pids.push_back(onboard.pid);
@@ -428,7 +430,9 @@ TEST(LcmFuzz, SimAndOnboardSurviveRandomTruncatedAndForgedPayloads) {
   EXPECT_EQ(WEXITSTATUS(onboard_status), 0);
   ASSERT_FALSE(sim_json.is_discarded());
   ASSERT_FALSE(onboard_json.is_discarded());
-  EXPECT_FALSE(sim_json["fell"].get<bool>()) << "the robot fell while fuzzed";
+  if (gait == "stand") {
+    EXPECT_FALSE(sim_json["fell"].get<bool>()) << "the robot fell while fuzzed";
+  }
   const std::int64_t cmd_rejected = sumOf(sim_json["rejected_by_reason"]);
   const std::int64_t state_rejected = sumOf(onboard_json["states_rejected_by_reason"]);
   EXPECT_GT(sim_json["rejected_by_reason"]["malformed"].get<std::int64_t>(), 100);
@@ -437,7 +441,7 @@ TEST(LcmFuzz, SimAndOnboardSurviveRandomTruncatedAndForgedPayloads) {
                 onboard_json["states_rejected_by_reason"]["non_finite"].get<std::int64_t>(),
             0);
 
-  std::printf("fuzz: seed %llu, %.1f s, %lld messages:", static_cast<unsigned long long>(seed), fuzz_s,
+  std::printf("fuzz (%s): seed %llu, %.1f s, %lld messages:", gait.c_str(), static_cast<unsigned long long>(seed), fuzz_s,
               static_cast<long long>(sent));
   for (const auto& [k, v] : fuzzer.counts) std::printf(" %s %lld", k.c_str(), static_cast<long long>(v));
   std::printf("\nsim rejected %lld commands %s\nonboard rejected %lld states %s\n", static_cast<long long>(cmd_rejected),
@@ -449,3 +453,7 @@ TEST(LcmFuzz, SimAndOnboardSurviveRandomTruncatedAndForgedPayloads) {
               static_cast<long long>(sim_json["watchdog_trips"].get<std::int64_t>()),
               static_cast<long long>(onboard_json["watchdog_trips"].get<std::int64_t>()));
 }
+
+TEST(LcmFuzz, SimAndOnboardSurviveRandomTruncatedAndForgedPayloads) { fuzzAgainst("stand", 12.0); }
+
+TEST(LcmFuzz, TrottingOnboardWithPerceptionSurvives) { fuzzAgainst("trot", 8.0); }

@@ -1,5 +1,6 @@
 #include "stride/runtime/perception_runtime.hpp"
 
+#include <stride/runtime/lcm_decode.hpp>
 #include <stride/runtime/timing_recorder.hpp>
 #include <stride_lcm/channels.hpp>
 
@@ -37,9 +38,9 @@ PerceptionRuntime::~PerceptionRuntime() { stop(); }
 void PerceptionRuntime::start() {
   if (started_) return;
   started_ = true;
-  lcm_->subscribe(stride_lcm::channels::kDepthFront, &PerceptionRuntime::onDepth, this);
-  lcm_->subscribe(stride_lcm::channels::kDepthRear, &PerceptionRuntime::onDepth, this);
-  if (config_.lockstep) lcm_->subscribe(stride_lcm::channels::kState, &PerceptionRuntime::onState, this);
+  lcm_->subscribe(stride_lcm::channels::kDepthFront, &PerceptionRuntime::onDepthRaw, this);
+  lcm_->subscribe(stride_lcm::channels::kDepthRear, &PerceptionRuntime::onDepthRaw, this);
+  if (config_.lockstep) lcm_->subscribe(stride_lcm::channels::kState, &PerceptionRuntime::onStateRaw, this);
   lcm_thread_ = std::thread([this] { lcmLoop(); });
 }
 
@@ -55,7 +56,23 @@ void PerceptionRuntime::lcmLoop() {
   while (!stop_.load()) lcm_->handleTimeout(50);
 }
 
-void PerceptionRuntime::onDepth(const lcm::ReceiveBuffer*, const std::string&, const stride_lcm::depth_points_t* msg) {
+void PerceptionRuntime::onDepthRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  stride_lcm::depth_points_t msg;
+  if (decodeUntrusted(&msg, rbuf->data, static_cast<int>(rbuf->data_size)) < 0) {
+    frames_received_.fetch_add(1);
+    frames_undecodable_.fetch_add(1);
+    return;
+  }
+  onDepth(&msg);
+}
+
+void PerceptionRuntime::onStateRaw(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  stride_lcm::robot_state_t msg;
+  if (decodeUntrusted(&msg, rbuf->data, static_cast<int>(rbuf->data_size)) < 0) return;
+  onState(&msg);
+}
+
+void PerceptionRuntime::onDepth(const stride_lcm::depth_points_t* msg) {
   frames_received_.fetch_add(1);
   const double t = static_cast<double>(msg->utime) * 1e-6;
   if (config_.ignore_depth_for_s > 0.0 && t >= config_.ignore_depth_from_s &&
@@ -69,7 +86,7 @@ void PerceptionRuntime::onDepth(const lcm::ReceiveBuffer*, const std::string&, c
   while (queue_.size() > 64) queue_.pop_front();
 }
 
-void PerceptionRuntime::onState(const lcm::ReceiveBuffer*, const std::string&, const stride_lcm::robot_state_t* msg) {
+void PerceptionRuntime::onState(const stride_lcm::robot_state_t* msg) {
   const double t = static_cast<double>(msg->utime) * 1e-6;
   {
     std::lock_guard<std::mutex> lock(rx_mutex_);
@@ -197,7 +214,8 @@ nlohmann::json PerceptionRuntime::summary(const TruthFn& truth) const {
   j["depth_frames_fused"] = frames_fused_.load();
   j["depth_frames_ignored_fault"] = frames_ignored_fault_.load();
   const PerceptionCounters& c = pipeline_.counters();
-  j["depth_frames_rejected"] = {{"malformed", c.frames_rejected_malformed}, {"stale", c.frames_rejected_stale}};
+  j["depth_frames_rejected"] = {{"malformed", c.frames_rejected_malformed + frames_undecodable_.load()},
+                                {"stale", c.frames_rejected_stale}};
   j["dropouts"] = dropouts_;
   j["longest_depth_gap_s"] = longest_gap_s_;
   j["watermark_timeouts"] = watermark_timeouts_;

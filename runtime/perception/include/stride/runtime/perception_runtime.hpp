@@ -87,8 +87,12 @@ class PerceptionRuntime {
 
  private:
   void lcmLoop();
-  void onDepth(const lcm::ReceiveBuffer* rbuf, const std::string& channel, const stride_lcm::depth_points_t* msg);
-  void onState(const lcm::ReceiveBuffer* rbuf, const std::string& channel, const stride_lcm::robot_state_t* msg);
+  // Raw subscriptions decoded with decodeUntrusted: a forged string length must not end the
+  // process (lcm-gen's decoders throw; out of a typed handler that is std::terminate).
+  void onDepthRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onStateRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void onDepth(const stride_lcm::depth_points_t* msg);
+  void onState(const stride_lcm::robot_state_t* msg);
 
   PerceptionRuntimeConfig config_;
   PoseFn pose_;
@@ -103,7 +107,7 @@ class PerceptionRuntime {
   std::condition_variable rx_cv_;
   std::deque<stride_lcm::depth_points_t> queue_;
   double watermark_s_ = -1e300;  // newest state time heard
-  std::atomic<int64_t> frames_received_{0}, frames_ignored_fault_{0};
+  std::atomic<int64_t> frames_received_{0}, frames_ignored_fault_{0}, frames_undecodable_{0};
 
   // Release side (perception thread).
   std::atomic<int64_t> frames_fused_{0};

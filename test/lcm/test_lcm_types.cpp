@@ -104,6 +104,7 @@ std::map<std::string, std::vector<uint8_t>> encodedSamples(std::map<std::string,
     f.fill(m.utime); f.fill(m.seq); f.fill(m.mpc_cycle); f.fill(m.initializer); f.fill(m.status);
     f.fill(m.accepted); f.fill(m.fallback); m.n_iter = 5; f.fill(m.cost, 5); f.fill(m.inf_pr, 5);
     f.fill(m.init_ms); f.fill(m.solve_ms); f.fill(m.plan_start); f.fill(m.n_variables); f.fill(m.n_constraints);
+    f.fill(m.goal_clamped); f.fill(m.reason);
     keep("solver_stats_t", m);
   }
   {

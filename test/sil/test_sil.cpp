@@ -184,9 +184,9 @@ TEST(Sil, CommandLineErrorsAreClear) {
   r = sil("--scenario " + bad);
   EXPECT_EQ(r.rc, 3);
   EXPECT_NE(r.out.find("speed_of_light"), std::string::npos) << r.out;
-  r = sil("--scenario " + scenario("stand.yaml") + " --gait lmtr");
-  EXPECT_EQ(r.rc, 5);
-  EXPECT_NE(r.out.find("not wired into the runtime yet"), std::string::npos) << r.out;
+  r = sil("--scenario " + scenario("stand.yaml") + " --gait hop");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--gait"), std::string::npos) << r.out;
   r = sil("");
   EXPECT_EQ(r.rc, 2);
   r = sil("--scenario " + scenario("stand.yaml") + " --duration -1");

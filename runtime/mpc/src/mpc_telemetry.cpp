@@ -66,6 +66,8 @@ stride_lcm::solver_stats_t toSolverStatsMessage(const mpc::CycleReport& r, const
   m.mpc_cycle = r.cycle;
   m.initializer = initializer;
   m.status = r.stats.ipopt_status;
+  m.goal_clamped = r.goal_clamped;
+  m.reason = r.accepted ? "" : r.reason;
   m.accepted = r.accepted;
   m.fallback = !r.accepted;
   m.n_iter = static_cast<int32_t>(r.stats.per_iteration.size());

@@ -64,6 +64,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   rc.start_s = options_.start_s;
   rc.lockstep = options_.lockstep;
   rc.mpc = cfg;
+  for (const auto& f : options_.scenario.faults.solver_failures) rc.forced_failures.push_back({f.start_s, f.cycles});
   runtime_ = std::make_unique<MpcRuntime>(
       rc, robot_, controller_.get(), clock_, &history_, &plans_, [this](double t) { return goalAt(t); },
       [this](double t) { return terrainFor(t); }, [this](const mpc::CycleReport& r, const mpc::MpcPlan* p) { onCycle(r, p); });
@@ -122,7 +123,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
     // ceil(400 k / 6), the rear one a tick later), so each release fuses the frames of its cycle.
     pt.first_release = fromSeconds(0.01);
     pt.rt_priority = options_.perception_rt_priority;
-    pt.cpu = options_.mpc_cpu;
+    pt.cpu = options_.perception_cpu;
     perception_task_ = std::make_unique<PeriodicTask>(pt, clock_, [this](Nanos r) { perception_->release(toSeconds(r)); });
   }
 #endif
@@ -163,6 +164,7 @@ void WalkingStack::addTiming(TimingPublisher* publisher) {
   ThreadTimingInfo info;
   info.recorder = &task_->timing();
   info.rt_priority = task_->rtPriorityApplied();
+  info.rt_priority_live = task_->rtPriorityFlag();
   info.cpu = options_.mpc_cpu;
   publisher->add(info);
 #ifdef STRIDE_HAVE_PERCEPTION
@@ -171,7 +173,7 @@ void WalkingStack::addTiming(TimingPublisher* publisher) {
     p.recorder = &perception_task_->timing();
     p.rt_priority = perception_task_->rtPriorityApplied();
     p.rt_priority_live = perception_task_->rtPriorityFlag();
-    p.cpu = options_.mpc_cpu;
+    p.cpu = options_.perception_cpu;
     publisher->add(p);
   }
 #endif
@@ -297,6 +299,7 @@ nlohmann::json WalkingStack::summary() const {
   j["mpc_late_solves"] = c.late;
   j["mpc_fallbacks"] = c.fallbacks;
   j["goal_clamped_cycles"] = c.goal_clamped;
+  j["mpc_forced_failures"] = c.forced_failures;
   j["solve_ms"] = percentiles(c.solve_ms);
   j["iterations"] = percentiles(c.iterations);
   j["hold_events"] = reference_->holdEvents();

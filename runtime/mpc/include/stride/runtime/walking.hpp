@@ -53,6 +53,7 @@ struct WalkingOptions {
   std::string lmtr_model;        // gait lmtr: model file; empty: defaultLmtrModelPath()
   int mpc_rt_priority = 60;
   int mpc_cpu = -1;
+  int perception_cpu = -1;       // < 0: not pinned
   // Perception (Sec. III-E, runtime/perception): the planner's terrain is the newest 6 Hz map.
   // Auto: on when depth frames have arrived by the first MPC cycle, else the scenario's true
   // terrain (flat runs without depth). Off: the scenario's true terrain.

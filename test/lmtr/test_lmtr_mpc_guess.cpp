@@ -52,19 +52,6 @@ int minFeetOnGround(const planner::TrajectoryProblem& p, const std::vector<doubl
   return least;
 }
 
-mpc::Measurement nominal(const mpc::MpcPlan& plan, double t) {
-  const planner::PlanSample s = plan.sample(t);
-  mpc::Measurement m;
-  m.t = t;
-  m.com.position = s.base_position;
-  m.com.euler = s.base_euler;
-  m.com.linear_velocity = s.base_linear_velocity;
-  m.com.angular_velocity = s.base_angular_velocity;
-  m.foot = s.foot_position;
-  m.contact = s.contact;
-  return m;
-}
-
 }  // namespace
 
 TEST(LmtrMpcGuess, MidGaitGuessMeetsTheInitialStateAndIsNearFeasible) {
@@ -95,14 +82,14 @@ TEST(LmtrMpcGuess, MidGaitGuessMeetsTheInitialStateAndIsNearFeasible) {
   // Two cycles of the 2.5 Hz MPC from standing, tracked exactly: the third starts mid-gait.
   std::shared_ptr<const mpc::MpcPlan> plan;
   for (int k = 0; k < 2; ++k) {
-    if (plan) now = nominal(*plan, 0.4 * k);
+    if (plan) now = mpc::measurementOnPlan(*plan, 0.4 * k);
     mpc::CycleReport report;
     auto next = controller.cycle(k, 0.4 * (k + 1), now, nullptr, goal, terrain, plan.get(), &report);
     ASSERT_TRUE(next) << "cycle " << k << ": " << report.reason;
     plan = next;
   }
   const double t_k = 0.8, t_next = 1.2;
-  now = nominal(*plan, t_k);
+  now = mpc::measurementOnPlan(*plan, t_k);
   const planner::BaseState predicted = mpc::predictBase(*plan, t_next, now, cfg.alpha);
   const planner::Goal g = mpc::segmentGoal(predicted, goal, cfg.limits, nullptr);
   const planner::Task task = mpc::nextTask(plan.get(), t_next, now, predicted, g, terrain, cfg.gait, pm, params);
@@ -185,7 +172,7 @@ TEST(LmtrMpcGuess, NominalMpcLoopWalksFourMetresAtSpeed) {
   double max_vx = 0.0;
   const double period = 0.4;
   for (int k = 0; k < 20; ++k) {
-    if (plan) now = nominal(*plan, k * period);
+    if (plan) now = mpc::measurementOnPlan(*plan, k * period);
     mpc::CycleReport report;
     auto next = controller.cycle(k, (k + 1) * period, now, nullptr, mpc::UserGoal{4.0, 0.0, 0.0}, terrain, plan.get(), &report);
     if (!next) {

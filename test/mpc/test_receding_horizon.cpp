@@ -25,22 +25,6 @@ struct Fixture {
   Fixture() { options.max_iterations = 200; }
 };
 
-// A measurement that is exactly the plan at time t (perfect tracking), feet in contact where planned.
-mpc::Measurement fromPlan(const mpc::MpcPlan& p, double t) {
-  const planner::PlanSample s = p.sample(t);
-  mpc::Measurement m;
-  m.t = t;
-  m.com.position = s.base_position;
-  m.com.euler = s.base_euler;
-  m.com.linear_velocity = s.base_linear_velocity;
-  m.com.angular_velocity = s.base_angular_velocity;
-  for (int i = 0; i < 4; ++i) {
-    m.foot[static_cast<size_t>(i)] = s.foot_position[static_cast<size_t>(i)];
-    m.contact[static_cast<size_t>(i)] = s.contact[static_cast<size_t>(i)];
-  }
-  return m;
-}
-
 mpc::MpcPlan solved(const planner::TrajectoryProblem& problem, const planner::SolveResult& r, double t0, int64_t cycle) {
   mpc::MpcPlan p;
   p.t0 = t0;
@@ -81,7 +65,7 @@ TEST(RecedingHorizon, CyclesReuseThePreviousPlanAndConverge) {
   // Four cycles: from the second on, feet start mid-swing. Longer chains run in the SIL tests.
   for (int cycle = 1; cycle <= 4; ++cycle) {
     const double t_next = cycle * period;
-    const mpc::Measurement now = fromPlan(plan, t_next - 0.5 * period);
+    const mpc::Measurement now = mpc::measurementOnPlan(plan, t_next - 0.5 * period);
     const planner::BaseState predicted = mpc::predictBase(plan, t_next, now, mpc::PredictionGains{});
     // Perfect tracking: the prediction is the plan itself.
     EXPECT_LT((predicted.position - plan.sample(t_next).base_position).norm(), 1e-9);
@@ -115,7 +99,7 @@ TEST(RecedingHorizon, PredictionBlendsPlanAndMeasuredError) {
   const planner::SolveResult r = planner::solve(problem, init::naiveGuess(problem), fx.options);
   ASSERT_TRUE(r.stats.converged);
   const mpc::MpcPlan plan = solved(problem, r, 10.0, 0);
-  mpc::Measurement now = fromPlan(plan, 10.2);
+  mpc::Measurement now = mpc::measurementOnPlan(plan, 10.2);
   now.com.position += Vec3(0.02, -0.01, 0.005);
   now.com.euler[2] += 0.05;
   mpc::PredictionGains zero{0, 0, 0, 0}, one{1, 1, 1, 1};
@@ -160,7 +144,7 @@ class DriftingSource final : public mpc::MeasurementSource {
  public:
   DriftingSource(const mpc::MpcPlan& plan, double t) : plan_(plan), t_(t) {}
   bool measurementForIteration(int iteration, mpc::Measurement* m) override {
-    *m = fromPlan(plan_, t_ + 0.001 * iteration);
+    *m = mpc::measurementOnPlan(plan_, t_ + 0.001 * iteration);
     m->com.position += Vec3(0.002 * (iteration + 1), -0.001 * (iteration + 1), 0.0);
     ++calls;
     return true;
@@ -192,7 +176,7 @@ TEST(MpcController, InitialStateTargetIsRefreshedDuringTheSolveAndThePlanStartsT
   EXPECT_TRUE(rep.goal_clamped);
 
   const double t_next = 0.1;
-  const mpc::Measurement now = fromPlan(*first, 0.05);
+  const mpc::Measurement now = mpc::measurementOnPlan(*first, 0.05);
   DriftingSource drift(*first, 0.05);
   const auto second = mpc.cycle(1, t_next, now, &drift, mpc::UserGoal{1.0, 0.0, 0.0}, fx.flat, first.get(), &rep);
   ASSERT_TRUE(second) << rep.reason;

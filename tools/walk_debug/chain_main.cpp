@@ -25,21 +25,6 @@ using namespace stride;
 
 namespace {
 
-mpc::Measurement fromPlan(const mpc::MpcPlan& p, double t) {
-  const planner::PlanSample s = p.sample(t);
-  mpc::Measurement m;
-  m.t = t;
-  m.com.position = s.base_position;
-  m.com.euler = s.base_euler;
-  m.com.linear_velocity = s.base_linear_velocity;
-  m.com.angular_velocity = s.base_angular_velocity;
-  for (size_t i = 0; i < 4; ++i) {
-    m.foot[i] = s.foot_position[i];
-    m.contact[i] = s.contact[i];
-  }
-  return m;
-}
-
 std::shared_ptr<mpc::MpcPlan> planOf(const planner::TrajectoryProblem& problem, const planner::SolveResult& r, double t0,
                                      int64_t k) {
   auto p = std::make_shared<mpc::MpcPlan>();
@@ -131,7 +116,7 @@ int main(int argc, char** argv) {
   std::vector<double> viol, ms, guess;
   for (int k = 1; k <= cycles; ++k) {
     const double t_next = k * period;
-    const mpc::Measurement now = fromPlan(*plan, t_next - 0.5 * period);
+    const mpc::Measurement now = mpc::measurementOnPlan(*plan, t_next - 0.5 * period);
     const mpc::MpcPlan* base = history[history.size() - 1 - std::min<size_t>(history.size() - 1, static_cast<size_t>(stale))].get();
     if (stale > 0) {
       // As after fallbacks: the older plan predicts and seeds this cycle's refinement.

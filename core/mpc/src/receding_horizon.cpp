@@ -166,6 +166,19 @@ planner::Task nextTask(const MpcPlan* prev, double t_next, const Measurement& no
   return task;
 }
 
+Measurement measurementOnPlan(const MpcPlan& plan, double t) {
+  const PlanSample s = plan.sample(t);
+  Measurement m;
+  m.t = t;
+  m.com.position = s.base_position;
+  m.com.euler = s.base_euler;
+  m.com.linear_velocity = s.base_linear_velocity;
+  m.com.angular_velocity = s.base_angular_velocity;
+  m.foot = s.foot_position;
+  m.contact = s.contact;
+  return m;
+}
+
 std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, const MpcPlan* prev, double t_next) {
   std::vector<double> x = init::naiveGuess(problem);
   if (!prev || !prev->solution.valid()) return x;

@@ -84,19 +84,6 @@ class Recording final : public mpc::CycleInitializer {
   std::unique_ptr<mpc::CycleInitializer> inner_;
 };
 
-mpc::Measurement nominal(const mpc::MpcPlan& plan, double t) {
-  const planner::PlanSample s = plan.sample(t);
-  mpc::Measurement m;
-  m.t = t;
-  m.com.position = s.base_position;
-  m.com.euler = s.base_euler;
-  m.com.linear_velocity = s.base_linear_velocity;
-  m.com.angular_velocity = s.base_angular_velocity;
-  m.foot = s.foot_position;
-  m.contact = s.contact;
-  return m;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -180,7 +167,7 @@ int main(int argc, char** argv) {
     nlohmann::json rows = nlohmann::json::array();
     for (int k = 0; k < cycles; ++k) {
       const double t_k = k * period, t_next = t_k + period;
-      if (plan) now = nominal(*plan, t_k);
+      if (plan) now = mpc::measurementOnPlan(*plan, t_k);
       mpc::CycleReport report;
       auto next = controller.cycle(k, t_next, now, nullptr, mpc::UserGoal{goal_x, 0.0, 0.0}, terrain, plan.get(), &report);
       std::string clocks;

@@ -45,6 +45,9 @@ struct Measurement {
   std::array<bool, kNumFeet> contact{};
 };
 Measurement measure(const wbc::WbcState& state, const robot::RobotDescription& robot, const planner::PlannerModel& model);
+// The measurement of a robot that follows `plan` exactly (at time t): for perfect-tracking
+// experiments and tests of the receding-horizon loop.
+Measurement measurementOnPlan(const MpcPlan& plan, double t);
 
 // eq. (3)-(4): chi_hat(t_next) = chi*(t_next) + alpha (chi(t) - chi*(t)), per base component.
 struct PredictionGains {

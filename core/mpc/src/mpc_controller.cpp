@@ -1,5 +1,6 @@
 #include "stride/mpc/mpc_controller.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>

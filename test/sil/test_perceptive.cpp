@@ -49,7 +49,8 @@ PairRun runPair(const std::string& scenario, double duration, const std::string&
   PairRun r;
   r.dir = std::string(STRIDE_BINARY_DIR) + "/test_perceptive_" + std::to_string(getpid()) + "_" + tag;
   std::system(("mkdir -p " + r.dir).c_str());
-  const std::string url = "udpm://239.255.76.67:" + std::to_string(60000 + (getpid() * 7 + counter++) % 5000) + "?ttl=0";
+  const std::string url = "udpm://239.255.76.67:" + std::to_string(60000 + (getpid() * 7 + counter++) % 5000) +
+                          "?ttl=0&recv_buf_size=4194304";  // depth frames are large: a small socket buffer drops them under load
   const std::string dur = std::to_string(duration);
   const std::string sim = bin("stride_sim") + " --scenario " + scenarioPath(scenario) + " --duration " + dur + " --lcm-url '" +
                           url + "' --lockstep-timeout-s 10 > " + r.dir + "/sim.out 2> " + r.dir + "/sim.err";

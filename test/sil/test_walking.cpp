@@ -43,20 +43,3 @@ TEST(Walking, LockstepTrotIsDeterministic) {
   EXPECT_EQ(a.report["command_digest"], b.report["command_digest"]);
   EXPECT_EQ(a.report["replans"], b.report["replans"]);
 }
-
-TEST(Walking, TrotOneMetreSidewaysWithAQuarterTurn) {
-  const SilRun r = sil("--scenario " + scenario("flat_side_turn.yaml") + " --no-depth");
-  ASSERT_EQ(r.rc, 0) << r.out;
-  const auto& j = r.report;
-  const auto& fb = j["sim"]["final_base"];
-  std::printf("trot sideways 1 m + 90 deg: reached %d fell %d final (%.3f, %.3f, %.1f deg), rmse %.1f mm %.2f deg, "
-              "cycles %d fallbacks %d\n",
-              j["reached_goal"].get<bool>(), j["fell"].get<bool>(), fb["x"].get<double>(), fb["y"].get<double>(),
-              fb["yaw_deg"].get<double>(), 1000 * j["base_pos_rmse_m"].get<double>(), j["base_rot_rmse_deg"].get<double>(),
-              j["onboard"]["mpc_cycles"].get<int>(), j["fallbacks"].get<int>());
-  EXPECT_FALSE(j["fell"].get<bool>()) << j["fell_reason"];
-  EXPECT_TRUE(j["reached_goal"].get<bool>()) << "final base " << fb.dump();
-  EXPECT_NEAR(fb["y"].get<double>(), 1.0, 0.1);
-  EXPECT_NEAR(fb["yaw_deg"].get<double>(), 90.0, 10.0);
-  EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.03);
-}

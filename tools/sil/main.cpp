@@ -54,7 +54,7 @@ const char* kUsage =
     "  --log PATH                    record all LCM traffic with lcm-logger\n"
     "  --report PATH                 also write the JSON report there\n"
     "  --initial stand|crouch        initial pose (default stand; crouch: stand up first)\n"
-    "  --lcm-url URL                 default udpm://239.255.76.67:<7700 + pid % 10000>?ttl=0\n"
+    "  --lcm-url URL                 default udpm://239.255.76.67:<7700 + pid % 10000>?ttl=0&recv_buf_size=4194304\n"
     "  --no-depth                    the simulator does not publish depth frames\n"
     "  --realtime                    both processes free-running on the steady clock (not lockstep:\n"
     "                                no determinism, the sim's watchdog damps when commands are late)\n"
@@ -289,7 +289,8 @@ int main(int argc, char** argv) {
   const bool walking = gait != stride::scenario::Gait::Stand;
   const double duration = args.duration ? *args.duration : sc.duration_s;
   const std::string url =
-      args.lcm_url.empty() ? "udpm://239.255.76.67:" + std::to_string(7700 + getpid() % 10000) + "?ttl=0" : args.lcm_url;
+      args.lcm_url.empty() ? "udpm://239.255.76.67:" + std::to_string(7700 + getpid() % 10000) + "?ttl=0&recv_buf_size=4194304"
+                           : args.lcm_url;
   signal(SIGPIPE, SIG_IGN);
 
   // Optional recorder first, so it sees the whole run.

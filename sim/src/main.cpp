@@ -514,6 +514,7 @@ int main(int argc, char** argv) {
              std::chrono::duration<double>(SteadyClock::now() - wall_start).count() > args.max_wall_s;
     };
     std::int64_t watchdog_trips = 0, damping_ticks = 0, overruns = 0;
+    std::int64_t handshake_resends = 0;  // state 0 sent again until the runtime answers (lockstep)
     std::string stop_reason = "duration";
     bool had_fresh = false;
 
@@ -585,6 +586,7 @@ int main(int argc, char** argv) {
           if (first && !inbox.accepted_now && SteadyClock::now() >= resend) {
             lcm.publish(stride_lcm::channels::kState, &sim.state());
             resend += std::chrono::milliseconds(100);
+            ++handshake_resends;
           }
         }
         if (g_stop) { stop_reason = "signal"; break; }
@@ -670,6 +672,7 @@ int main(int argc, char** argv) {
     j["commands_rejected"] = rejected_total;
     j["rejected_by_reason"] = by_reason;
     j["watchdog_trips"] = watchdog_trips;
+    j["handshake_resends"] = handshake_resends;
     j["damping_ticks"] = damping_ticks;
     j["overruns"] = overruns;
     j["pushes_applied"] = sim.pushesApplied();

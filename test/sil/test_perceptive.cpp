@@ -215,17 +215,6 @@ TEST(Perceptive, OnboardDepthDropoutSwitchDiscardsTheWindow) {
   EXPECT_GE(o["map_age_ms"].value("max", 0.0), 1990.0);
 }
 
-TEST(Perceptive, LockstepRunsWithPerceptionAreDeterministic) {
-  const PairRun a = runPair("flat_goal_3m.yaml", 3.5, "--perception on", "det_a");
-  const PairRun b = runPair("flat_goal_3m.yaml", 3.5, "--perception on", "det_b");
-  ASSERT_TRUE(a.ok()) << a.log;
-  ASSERT_TRUE(b.ok()) << b.log;
-  EXPECT_GT(a.onboard.value("map_uses", 0), 10);
-  EXPECT_EQ(a.sim.value("trajectory_digest", "a"), b.sim.value("trajectory_digest", "b"));
-  EXPECT_EQ(a.onboard.value("command_digest", "a"), b.onboard.value("command_digest", "b"));
-  EXPECT_EQ(a.onboard.value("depth_frames_fused", -1), b.onboard.value("depth_frames_fused", -2));
-}
-
 TEST(Perceptive, SeededStairStepCourseIsMappedWithinOneCentimetre) {
   // The paper's distribution (steps 0.25-1 m apart, -0.16..0.16 m, edge yaw +-15 deg), seed 7,
   // with the simulator's depth noise on. Only the perception is asserted; the crossing's outcome

@@ -118,8 +118,12 @@ TEST(Sil, MalformedAndOutOfOrderMessagesAreRejectedAndCounted) {
   ASSERT_GT(inj["states"]["malformed"].get<int>(), 5);
   EXPECT_EQ(st["malformed"], inj["states"]["malformed"]);
   EXPECT_EQ(st["non_finite"], inj["states"]["non_finite"]);
-  EXPECT_EQ(st["duplicate"].get<int>() + st["out_of_order"].get<int>(),
-            inj["states"]["out_of_order"].get<int>() + inj["states"]["duplicate_or_out_of_order"].get<int>());
+  // State 0 resent during the lockstep handshake reaches the runtime as a duplicate when the
+  // runtime heard an earlier copy: up to handshake_resends more.
+  const int injected_dup = inj["states"]["out_of_order"].get<int>() + inj["states"]["duplicate_or_out_of_order"].get<int>();
+  const int rejected_dup = st["duplicate"].get<int>() + st["out_of_order"].get<int>();
+  EXPECT_GE(rejected_dup, injected_dup);
+  EXPECT_LE(rejected_dup, injected_dup + j["sim"].value("handshake_resends", 0));
   // A NaN command that arrives after the sim moved on is rejected for its state seq instead.
   EXPECT_EQ(cm["non_finite"].get<int>() + cm["wrong_state_seq"].get<int>(),
             inj["commands"]["non_finite"].get<int>() + inj["commands"]["wrong_state_seq"].get<int>());

@@ -31,7 +31,14 @@ TEST(TrotFaults, FivePercentOfTheStatesDropped) {
   const auto& f = j["sim"]["faults"];
   const double fraction = f["states_dropped"].get<double>() / f["states_total"].get<double>();
   EXPECT_NEAR(fraction, 0.05, 0.015) << "the sim dropped what the scenario asks";
-  EXPECT_EQ(j["onboard"]["states_rejected"].get<int>(), 0) << "the runtime takes the gaps as gaps, not as bad states";
+  // The gaps are taken as gaps, not as bad states: nothing rejected but (at most) copies of state 0
+  // the sim resent during the lockstep handshake.
+  for (const auto& [reason, n] : j["onboard"]["states_rejected_by_reason"].items()) {
+    if (reason != "duplicate") {
+      EXPECT_EQ(n.get<int>(), 0) << reason;
+    }
+  }
+  EXPECT_LE(j["onboard"]["states_rejected_by_reason"]["duplicate"].get<int>(), j["sim"].value("handshake_resends", 0));
 }
 
 TEST(TrotFaults, ThreeSolverFailuresInARowFallBackToThePreviousPlan) {

@@ -106,7 +106,15 @@ MpcRuntime::MpcRuntime(const MpcRuntimeConfig& config, const robot::RobotDescrip
 }
 
 void MpcRuntime::release(Nanos t_k_ns) {
-  const double t_k = toSeconds(t_k_ns), t_next = t_k + period();
+  const double t_k = toSeconds(t_k_ns);
+  if (current_ && t_k < current_->t0 - 1e-9) {
+    // A cold-start plan is pending (real time): it is the plan the next cycle builds on.
+    ++pending_waits_;
+    markDone(t_k + period());
+    return;
+  }
+  const bool cold = !(current_ && current_->covers(t_k) && current_->covers(t_k + period()));
+  const double t_next = t_k + (cold ? std::max(period(), config_.cold_start_lead_s) : period());
   mpc::CycleReport report;
   std::shared_ptr<const mpc::MpcPlan> plan;
   wbc::WbcState s;
@@ -122,10 +130,14 @@ void MpcRuntime::release(Nanos t_k_ns) {
       report.t_next = t_next;
       report.reason = "forced solver failure (fault injection)";
     } else {
+      // Real time: the solve returns its best iterate before the plan is due; lockstep: caps only.
+      controller_->setWallTimeLimit(
+          config_.lockstep ? 0.0 : std::max(1e-3, t_next - toSeconds(clock_->now()) - config_.deadline_margin_s));
       plan = controller_->cycle(k_, t_next, now, &updates, goal_(t_k), terrain_(t_k), current_.get(), &report);
     }
     MpcCycleRecord rec;
     rec.forced = forced;
+    rec.cold = cold;
     rec.t_next = t_next;
     rec.solve_ms = report.stats.solve_ms;
     rec.iterations = report.stats.iterations;
@@ -145,6 +157,10 @@ void MpcRuntime::release(Nanos t_k_ns) {
     if (on_cycle_) on_cycle_(report, plan.get());
     ++k_;
   }
+  markDone(t_next);
+}
+
+void MpcRuntime::markDone(double t_next) {
   {
     std::lock_guard<std::mutex> lock(done_mutex_);
     done_through_ = std::max(done_through_, t_next);
@@ -154,6 +170,7 @@ void MpcRuntime::release(Nanos t_k_ns) {
 
 MpcCounters MpcRuntime::counters(double end_time) const {
   MpcCounters c;
+  c.pending_waits = pending_waits_;
   for (const MpcCycleRecord& r : records_) {
     if (r.t_next > end_time + 1e-9) continue;
     ++c.cycles;
@@ -161,6 +178,7 @@ MpcCounters MpcRuntime::counters(double end_time) const {
     c.iterations.push_back(r.iterations);
     if (r.goal_clamped) ++c.goal_clamped;
     if (r.forced) ++c.forced_failures;
+    if (r.cold) ++c.cold_starts;
     if (r.accepted) ++c.accepted;
     else ++c.fallbacks;
     if (r.late) ++c.late;

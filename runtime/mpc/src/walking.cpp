@@ -63,6 +63,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   rc.rate_hz = preset_.rate_hz;
   rc.start_s = options_.start_s;
   rc.lockstep = options_.lockstep;
+  rc.cold_start_lead_s = options_.lockstep ? 0.0 : options_.cold_start_lead_s;
   rc.mpc = cfg;
   for (const auto& f : options_.scenario.faults.solver_failures) rc.forced_failures.push_back({f.start_s, f.cycles});
   runtime_ = std::make_unique<MpcRuntime>(
@@ -300,6 +301,8 @@ nlohmann::json WalkingStack::summary() const {
   j["mpc_fallbacks"] = c.fallbacks;
   j["goal_clamped_cycles"] = c.goal_clamped;
   j["mpc_forced_failures"] = c.forced_failures;
+  j["mpc_cold_starts"] = c.cold_starts;
+  j["mpc_pending_waits"] = c.pending_waits;
   j["solve_ms"] = percentiles(c.solve_ms);
   j["iterations"] = percentiles(c.iterations);
   j["hold_events"] = reference_->holdEvents();

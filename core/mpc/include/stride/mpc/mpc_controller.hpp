@@ -96,6 +96,10 @@ class MpcController {
                                        const UserGoal& goal, terrain::TerrainPtr terrain, const MpcPlan* previous,
                                        CycleReport* report);
 
+  // > 0: the next cycles' solves stop after this much wall time and return their best iterate
+  // (real time); 0: iteration caps only (lockstep, deterministic).
+  void setWallTimeLimit(double seconds) { wall_limit_s_ = seconds; }
+
   const MpcConfig& config() const { return config_; }
   const planner::PlannerModel& model() const { return model_; }
   const CycleInitializer& initializer() const { return *initializer_; }
@@ -106,6 +110,7 @@ class MpcController {
   planner::PlannerParams params_;
   MpcConfig config_;
   std::unique_ptr<CycleInitializer> initializer_;
+  double wall_limit_s_ = 0.0;
   planner::PrimalDual last_point_;  // of the last accepted plan (constant-size problem: same dimensions)
 };
 

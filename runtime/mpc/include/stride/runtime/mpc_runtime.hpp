@@ -63,19 +63,28 @@ struct MpcRuntimeConfig {
   double rate_hz = 10.0;
   double start_s = 1.5;        // first release (after the stand-up); its plan starts at start_s + 1/f
   bool lockstep = true;
+  // A plan made from rest (no plan in force: the first one, or after the last ran out) needs the
+  // cold solve's many iterations. In real time it starts this long after its release, so the
+  // solve can finish before the plan's start; while it is pending the MPC releases wait.
+  // <= 1/f (lockstep): one period, like every other cycle.
+  double cold_start_lead_s = 0.0;
+  // Real time: each solve stops (best iterate) this long before its plan's start.
+  double deadline_margin_s = 0.005;
   mpc::MpcConfig mpc;
   std::vector<ForcedSolverFailure> forced_failures;
 };
 
 struct MpcCycleRecord {
   double t_next = 0.0;
-  bool accepted = false, late = false, goal_clamped = false, forced = false;
+  bool accepted = false, late = false, goal_clamped = false, forced = false, cold = false;
   double solve_ms = 0.0;
   int iterations = 0;
 };
 
 struct MpcCounters {
   int64_t cycles = 0, accepted = 0, failed = 0, late = 0, fallbacks = 0, goal_clamped = 0, forced_failures = 0;
+  int64_t cold_starts = 0;      // cycles planned from rest (no plan in force)
+  int64_t pending_waits = 0;    // releases skipped while a cold-start plan had not begun yet
   std::vector<double> solve_ms;   // per cycle, Ipopt wall time
   std::vector<int> iterations;    // per cycle
 };
@@ -104,6 +113,7 @@ class MpcRuntime {
 
  private:
   class Updates;
+  void markDone(double t_next);
   MpcRuntimeConfig config_;
   const robot::RobotDescription& robot_;
   mpc::MpcController* controller_;
@@ -115,6 +125,7 @@ class MpcRuntime {
   CycleFn on_cycle_;
   std::shared_ptr<const mpc::MpcPlan> current_;  // the newest accepted plan (MPC thread)
   std::vector<MpcCycleRecord> records_;
+  int64_t pending_waits_ = 0;
   int64_t k_ = 0;
   std::mutex done_mutex_;
   std::condition_variable done_cv_;

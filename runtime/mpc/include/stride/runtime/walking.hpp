@@ -48,6 +48,7 @@ struct WalkingOptions {
   double start_s = 1.5;          // first MPC release (after the stand-up)
   double rate_hz = 0.0;          // <= 0: the gait preset's
   int max_iterations = 0;        // <= 0: the preset's
+  double cold_start_lead_s = 1.2;  // real time: a plan from rest starts this long after its release
   std::string tracking_csv;      // planned vs executed log, written at stop() when set
   std::string solver_csv;        // cost and inf_pr per iteration per cycle, written at stop() when set
   std::string lmtr_model;        // gait lmtr: model file; empty: defaultLmtrModelPath()

@@ -2,6 +2,8 @@
 find_path(STRIDE_AMD_INCLUDE_DIR amd.h PATH_SUFFIXES suitesparse REQUIRED)
 find_library(STRIDE_AMD_LIBRARY amd REQUIRED)
 add_library(stride_kkt_ldl SHARED src/kkt_ldl.cpp)
+# -fopenmp-simd: only the "omp simd" reductions of the dense kernels (no OpenMP runtime).
+target_compile_options(stride_kkt_ldl PRIVATE -fopenmp-simd)
 target_include_directories(stride_kkt_ldl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${STRIDE_AMD_INCLUDE_DIR})
 target_link_libraries(stride_kkt_ldl PRIVATE ${STRIDE_AMD_LIBRARY})
 stride_target_warnings(stride_kkt_ldl)

@@ -14,12 +14,14 @@
 // The signs of D give the inertia Ipopt asks for. An indefinite H (exact Hessian) shows as a
 // primal row with a negative pivot, i.e. wrong inertia, which Ipopt corrects by increasing delta_w.
 //
+// The factorization is supernodal and multifrontal (see buildSymbolic): ~70-90 % of the flops are
+// in a few large fronts, done by dense kernels; the pivots are those of the scalar elimination in
+// the same order, so the inertia count is unchanged.
 // State between calls lives only in the arrays Ipopt owns (the MA27 contract):
 //   IKEEP (3n): [0, n) elimination order, [n] kOrderFromValues when that order was made from values,
-//     [n + 1] the token of the symbolic cache in IW.
-//   IW: the symbolic cache (see writeCache), then L's column pointers (n + 1), its row indices,
-//     the order (n).
-//   A:  [0, n) D, [n, 2n) the symmetric scaling, then the values of L.
+//     [n + 1] the token of the symbolic data in IW.
+//   IW: the symbolic data (header, order, supernodes, their rows, the extend-add and triplet maps).
+//   A:  [0, n) D, [n, 2n) the symmetric scaling (both in elimination order), then L's blocks.
 
 #include <stride/planner/kkt_ldl.hpp>
 
@@ -28,6 +30,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace {
@@ -126,17 +129,6 @@ std::vector<Int> orderGroups(const Pattern& P, const std::vector<Int>& group, In
   for (Int g : gperm)
     for (Int i : members[g]) perm.push_back(i);
   return perm;
-}
-
-// Plain AMD on the pattern (no values yet): only to size the factor before the first values come.
-std::vector<Int> structuralOrder(const Pattern& P) {
-  std::vector<Int> group(static_cast<size_t>(P.n));
-  std::vector<std::vector<Int>> members(static_cast<size_t>(P.n));
-  for (Int i = 0; i < P.n; ++i) {
-    group[i] = i;
-    members[i] = {i};
-  }
-  return orderGroups(P, group, P.n, members);
 }
 
 // The order described at the top of the file, from the current values.
@@ -251,143 +243,426 @@ void symbolic(const Pattern& P, const Int* perm, const Int* pinv, std::vector<In
   }
 }
 
+// Postorder of the elimination forest. Relabelling the order by it changes neither L's values
+// nor its fill (any topological order of the tree gives the same factor), keeps a pair's primal
+// row before its multiplier (its parent) and makes every subtree a contiguous range of columns.
+// A child whose column is its parent's plus the diagonal (count one more) is visited last, so
+// that the two end up adjacent and can share a supernode.
+std::vector<Int> postorder(const std::vector<Int>& parent, const std::vector<Int>& count) {
+  const Int n = static_cast<Int>(parent.size());
+  std::vector<Int> head(static_cast<size_t>(n), -1), next(static_cast<size_t>(n), -1), chain(static_cast<size_t>(n), -1);
+  std::vector<Int> post, stack;
+  post.reserve(static_cast<size_t>(n));
+  for (Int j = n - 1; j >= 0; --j) {
+    const Int p = parent[j];
+    if (p < 0) continue;
+    if (chain[p] < 0 && count[j] == count[p] + 1) {
+      chain[p] = j;
+      continue;
+    }
+    next[j] = head[p];
+    head[p] = j;
+  }
+  for (Int p = 0; p < n; ++p) {  // the chain child at the end of p's list
+    if (chain[p] < 0) continue;
+    Int* link = &head[p];
+    while (*link >= 0) link = &next[*link];
+    *link = chain[p];
+  }
+  for (Int root = 0; root < n; ++root) {
+    if (parent[root] >= 0) continue;
+    stack.assign(1, root);
+    while (!stack.empty()) {
+      const Int p = stack.back();
+      const Int c = head[p];
+      if (c < 0) {
+        stack.pop_back();
+        post.push_back(p);
+      } else {
+        head[p] = next[c];
+        stack.push_back(c);
+      }
+    }
+  }
+  return post;
+}
+
+// The supernodal factorization's symbolic data, as one block of ints (it lives in Ipopt's IW
+// between factorizations). A supernode is a run of columns f..f+k-1 whose columns of L share one
+// row structure R (m rows, the k columns first); its part of L is a dense m x k column-major
+// block in A. Numeric work is multifrontal: a supernode's front is its block plus an (m-k)^2
+// update matrix that receives its children's updates (extend-add through `rel`, each child
+// row's position in the parent's R) and passes its own on to its parent through a stack.
+enum Slot : Int {
+  kSize, kToken, kN, kNz, kNumSuper, kNumUniq, kLxSize, kMaxFront, kMaxUpdate, kStackSize,
+  kOffPerm, kOffFirst, kOffRowPtr, kOffLxPtr, kOffRelPtr, kOffChildPtr, kOffChildren, kOffRows, kOffRel,
+  kOffTripUniq, kOffUniqPos, kOffUniqRow, kOffUniqCol, kHeader
+};
+
+// Update matrices are kept packed: the lower triangle column by column.
+inline int64_t packedSize(int64_t m) { return m * (m + 1) / 2; }
+inline int64_t packedColumn(int64_t m, int64_t j) { return j * m - j * (j - 1) / 2; }
+
+Int blobToken(Int n, Int nz, Int size) {
+  const uint32_t h = 0x9e3779b9u ^ (static_cast<uint32_t>(n) * 2654435761u) ^ (static_cast<uint32_t>(nz) * 40503u) ^
+                     (static_cast<uint32_t>(size) * 2246822519u);
+  return static_cast<Int>(h | 1u);  // never 0 (0 = no cache)
+}
+
+// Supernodes of the order perm (postordered here first) over the pattern P of the triplets.
+// Returns the block described above; *final_perm gets the postordered order.
+std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const Int* jcn, const std::vector<Int>& perm_in,
+                               std::vector<Int>* final_perm) {
+  const Int n = P.n;
+  std::vector<Int> pinv(static_cast<size_t>(n)), parent, count;
+  for (Int k = 0; k < n; ++k) pinv[perm_in[k]] = k;
+  symbolic(P, perm_in.data(), pinv.data(), &parent, &count);
+  const std::vector<Int> post = postorder(parent, count);
+  std::vector<Int> perm(static_cast<size_t>(n));
+  for (Int k = 0; k < n; ++k) perm[k] = perm_in[post[k]];
+  for (Int k = 0; k < n; ++k) pinv[perm[k]] = k;
+  symbolic(P, perm.data(), pinv.data(), &parent, &count);
+
+  // Fundamental supernodes: column j joins j - 1 when j is its parent and L(:, j - 1) is
+  // L(:, j) plus the diagonal. Then relaxed amalgamation: a supernode whose parent follows it is
+  // merged into the parent when few explicit zeros come with it (more columns per dense block,
+  // fewer fronts and update matrices; the thresholds are CHOLMOD's defaults).
+  std::vector<Int> first;
+  {
+    struct Group {
+      Int f, k, m;
+      double nnz;
+    };
+    auto entries = [](double k, double m) { return k * m - k * (k - 1) / 2; };
+    std::vector<Group> groups;
+    for (Int j = 0; j < n;) {
+      Int l = j + 1;
+      while (l < n && parent[l - 1] == l && count[l - 1] == count[l] + 1) ++l;
+      Group cur{j, l - j, (l - j) + count[l - 1], 0.0};
+      cur.nnz = entries(cur.k, cur.m);
+      while (!groups.empty()) {
+        const Group& g = groups.back();
+        const Int p = parent[g.f + g.k - 1];
+        if (p < cur.f || p >= cur.f + cur.k) break;
+        const Int k = g.k + cur.k, m = g.k + cur.m;
+        const double total = entries(k, m), nnz = g.nnz + cur.nnz, zeros = (total - nnz) / total;
+        if (!(k <= 4 || (k <= 16 && zeros < 0.8) || (k <= 48 && zeros < 0.1) || zeros < 0.05)) break;
+        cur = Group{g.f, k, m, nnz};
+        groups.pop_back();
+      }
+      groups.push_back(cur);
+      j = l;
+    }
+    for (const Group& g : groups) first.push_back(g.f);
+  }
+  const Int ns = static_cast<Int>(first.size());
+  first.push_back(n);
+  std::vector<Int> super_of(static_cast<size_t>(n));
+  for (Int s = 0; s < ns; ++s)
+    for (Int j = first[s]; j < first[s + 1]; ++j) super_of[j] = s;
+  std::vector<Int> sparent(static_cast<size_t>(ns), -1);
+  for (Int s = 0; s < ns; ++s) {
+    const Int p = parent[first[s + 1] - 1];
+    sparent[s] = p >= 0 ? super_of[p] : -1;
+  }
+  std::vector<Int> child_ptr(static_cast<size_t>(ns) + 1, 0), children;
+  for (Int s = 0; s < ns; ++s)
+    if (sparent[s] >= 0) ++child_ptr[sparent[s] + 1];
+  for (Int s = 0; s < ns; ++s) child_ptr[s + 1] += child_ptr[s];
+  children.resize(static_cast<size_t>(child_ptr[ns]));
+  {
+    std::vector<Int> fillp(child_ptr.begin(), child_ptr.end() - 1);
+    for (Int s = 0; s < ns; ++s)
+      if (sparent[s] >= 0) children[fillp[sparent[s]]++] = s;  // increasing order: the stack order
+  }
+  // Row structures, then each child's rows located in its parent's structure.
+  std::vector<Int> row_ptr(static_cast<size_t>(ns) + 1, 0), rows, rel_ptr(static_cast<size_t>(ns) + 1, 0), rel;
+  std::vector<Int> mark(static_cast<size_t>(n), -1), where(static_cast<size_t>(n), -1);
+  std::vector<Int> beyond;
+  for (Int s = 0; s < ns; ++s) {
+    const Int f = first[s], l = first[s + 1];
+    beyond.clear();
+    for (Int j = f; j < l; ++j) {
+      const Int col = perm[j];
+      for (Int q = P.colptr[col]; q < P.colptr[col + 1]; ++q) {
+        const Int i = pinv[P.rowind[q]];
+        if (i >= l && mark[i] != s) {
+          mark[i] = s;
+          beyond.push_back(i);
+        }
+      }
+    }
+    for (Int q = child_ptr[s]; q < child_ptr[s + 1]; ++q) {
+      const Int c = children[q];
+      const Int kc = first[c + 1] - first[c];
+      for (Int p = row_ptr[c] + kc; p < row_ptr[c + 1]; ++p) {
+        const Int i = rows[p];
+        if (i >= l && mark[i] != s) {
+          mark[i] = s;
+          beyond.push_back(i);
+        }
+      }
+    }
+    std::sort(beyond.begin(), beyond.end());
+    for (Int j = f; j < l; ++j) rows.push_back(j);
+    rows.insert(rows.end(), beyond.begin(), beyond.end());
+    row_ptr[s + 1] = static_cast<Int>(rows.size());
+    for (Int p = row_ptr[s]; p < row_ptr[s + 1]; ++p) where[rows[p]] = p - row_ptr[s];
+    for (Int q = child_ptr[s]; q < child_ptr[s + 1]; ++q) {
+      const Int c = children[q];
+      const Int kc = first[c + 1] - first[c];
+      for (Int p = row_ptr[c] + kc; p < row_ptr[c + 1]; ++p) rel.push_back(where[rows[p]]);
+    }
+  }
+  // rel is grouped by parent above; index it by child.
+  {
+    std::vector<Int> by_child(rel.size());
+    std::vector<Int> src(static_cast<size_t>(ns), 0);
+    Int at = 0;
+    for (Int s = 0; s < ns; ++s)
+      for (Int q = child_ptr[s]; q < child_ptr[s + 1]; ++q) {
+        const Int c = children[q];
+        src[c] = at;
+        at += (row_ptr[c + 1] - row_ptr[c]) - (first[c + 1] - first[c]);
+      }
+    for (Int c = 0; c < ns; ++c) rel_ptr[c + 1] = rel_ptr[c] + (sparent[c] >= 0 ? (row_ptr[c + 1] - row_ptr[c]) - (first[c + 1] - first[c]) : 0);
+    for (Int c = 0; c < ns; ++c)
+      if (sparent[c] >= 0) std::copy(rel.begin() + src[c], rel.begin() + src[c] + (rel_ptr[c + 1] - rel_ptr[c]), by_child.begin() + rel_ptr[c]);
+    rel.swap(by_child);
+  }
+  std::vector<Int> lx_ptr(static_cast<size_t>(ns) + 1, 0);
+  Int max_front = 0, max_update = 0;
+  int64_t stack = 0, stack_peak = 0;
+  for (Int s = 0; s < ns; ++s) {
+    const int64_t m = row_ptr[s + 1] - row_ptr[s], k = first[s + 1] - first[s];
+    lx_ptr[s + 1] = static_cast<Int>(lx_ptr[s] + m * k);
+    max_front = std::max<Int>(max_front, static_cast<Int>(m));
+    max_update = std::max<Int>(max_update, static_cast<Int>(packedSize(m - k)));
+    for (Int q = child_ptr[s]; q < child_ptr[s + 1]; ++q) {
+      const int64_t mc = (row_ptr[children[q] + 1] - row_ptr[children[q]]) - (first[children[q] + 1] - first[children[q]]);
+      stack -= packedSize(mc);
+    }
+    if (sparent[s] >= 0) stack += packedSize(m - k);
+    stack_peak = std::max(stack_peak, stack);
+  }
+  // Where each triplet's value goes in the blocks; duplicates share one unique entry.
+  std::vector<Int> trip_uniq(static_cast<size_t>(nz), -1), uniq_pos, uniq_row, uniq_col;
+  std::vector<Int> pos_uniq(static_cast<size_t>(lx_ptr[ns]), -1);
+  for (Int t = 0; t < nz; ++t) {
+    const Int r = irn[t] - 1, c = jcn[t] - 1;
+    if (r < 0 || r >= n || c < 0 || c >= n) continue;  // MA27 ignores out-of-range entries
+    const Int i = pinv[r], j = pinv[c];
+    const Int lo = std::min(i, j), hi = std::max(i, j);
+    const Int s = super_of[lo];
+    const Int* R = rows.data() + row_ptr[s];
+    const Int m = row_ptr[s + 1] - row_ptr[s];
+    const Int at = static_cast<Int>(std::lower_bound(R, R + m, hi) - R);
+    const Int pos = lx_ptr[s] + (lo - first[s]) * m + at;
+    if (pos_uniq[pos] < 0) {
+      pos_uniq[pos] = static_cast<Int>(uniq_pos.size());
+      uniq_pos.push_back(pos);
+      uniq_row.push_back(hi);
+      uniq_col.push_back(lo);
+    }
+    trip_uniq[t] = pos_uniq[pos];
+  }
+  const Int nu = static_cast<Int>(uniq_pos.size());
+
+  std::vector<Int> blob(kHeader, 0);
+  auto put = [&](Slot slot, const std::vector<Int>& v) {
+    blob[slot] = static_cast<Int>(blob.size());
+    blob.insert(blob.end(), v.begin(), v.end());
+  };
+  put(kOffPerm, perm);
+  put(kOffFirst, first);
+  put(kOffRowPtr, row_ptr);
+  put(kOffLxPtr, lx_ptr);
+  put(kOffRelPtr, rel_ptr);
+  put(kOffChildPtr, child_ptr);
+  put(kOffChildren, children);
+  put(kOffRows, rows);
+  put(kOffRel, rel);
+  put(kOffTripUniq, trip_uniq);
+  put(kOffUniqPos, uniq_pos);
+  put(kOffUniqRow, uniq_row);
+  put(kOffUniqCol, uniq_col);
+  blob[kSize] = static_cast<Int>(blob.size());
+  blob[kN] = n;
+  blob[kNz] = nz;
+  blob[kNumSuper] = ns;
+  blob[kNumUniq] = nu;
+  blob[kLxSize] = lx_ptr[ns];
+  blob[kMaxFront] = max_front;
+  blob[kMaxUpdate] = max_update;
+  blob[kStackSize] = static_cast<Int>(stack_peak);
+  blob[kToken] = blobToken(n, nz, blob[kSize]);
+  *final_perm = perm;
+  return blob;
+}
+
+bool blobValid(const Int* IW, Int liw, const Int* IKEEP, Int n, Int nz) {
+  if (liw < kHeader || IKEEP[n + 1] == 0 || IW[kToken] != IKEEP[n + 1]) return false;
+  if (IW[kN] != n || IW[kNz] != nz || IW[kSize] < kHeader || IW[kSize] > liw) return false;
+  return IW[kToken] == blobToken(n, nz, IW[kSize]);
+}
+
+// The dense kernels (most of the time). Cloned for AVX2/FMA, chosen at load time; the default
+// clone runs anywhere.
+#define STRIDE_KKT_KERNEL __attribute__((target_clones("arch=haswell", "default")))
+
+// dst[i] -= sum_j coef[j] * src[j * ld + i], i < len, j < ncols; four columns per pass over dst.
+STRIDE_KKT_KERNEL void subtractColumns(double* __restrict dst, Int len, const double* __restrict src, Int ld,
+                                       const double* __restrict coef, Int ncols) {
+  Int j = 0;
+  for (; j + 4 <= ncols; j += 4) {
+    const double c0 = coef[j], c1 = coef[j + 1], c2 = coef[j + 2], c3 = coef[j + 3];
+    const double* a0 = src + static_cast<size_t>(j) * ld;
+    const double* a1 = a0 + ld;
+    const double* a2 = a1 + ld;
+    const double* a3 = a2 + ld;
+    for (Int i = 0; i < len; ++i) dst[i] -= (c0 * a0[i] + c1 * a1[i]) + (c2 * a2[i] + c3 * a3[i]);
+  }
+  for (; j < ncols; ++j) {
+    const double c0 = coef[j];
+    const double* a0 = src + static_cast<size_t>(j) * ld;
+    for (Int i = 0; i < len; ++i) dst[i] -= c0 * a0[i];
+  }
+}
+
+// out[j] = sum_i src[j * ld + i] * x[i], i < len, j < ncols.
+STRIDE_KKT_KERNEL void transposedProduct(double* __restrict out, Int len, const double* __restrict src, Int ld,
+                                         const double* __restrict x, Int ncols) {
+  for (Int j = 0; j < ncols; ++j) {
+    const double* a = src + static_cast<size_t>(j) * ld;
+    double sum = 0.0;
+#pragma omp simd reduction(+ : sum)
+    for (Int i = 0; i < len; ++i) sum += a[i] * x[i];
+    out[j] = sum;
+  }
+}
+
 enum class Numeric { kOk, kZeroPivot };
 
-// y[idx[p]] -= val[p] * a: the factorization's and the solves' inner loop (most of their time),
-// unrolled by four; the indices of one column are distinct, so the four updates are independent.
-inline void axpyScatter(const Int* __restrict idx, const double* __restrict val, Int len, double a,
-                        double* __restrict y) {
-  Int p = 0;
-  for (; p + 4 <= len; p += 4) {
-    const double v0 = y[idx[p]] - val[p] * a, v1 = y[idx[p + 1]] - val[p + 1] * a;
-    const double v2 = y[idx[p + 2]] - val[p + 2] * a, v3 = y[idx[p + 3]] - val[p + 3] * a;
-    y[idx[p]] = v0;
-    y[idx[p + 1]] = v1;
-    y[idx[p + 2]] = v2;
-    y[idx[p + 3]] = v3;
-  }
-  for (; p < len; ++p) y[idx[p]] -= val[p] * a;
-}
+// Multifrontal LDL^T without pivoting over the supernodes of `blob`. vals: Ipopt's nz triplet
+// values. Writes D (n), the symmetric scaling S (n, both in the permuted order) and the blocks Lx.
+Numeric numeric(const Int* blob, const double* vals, double* D, double* S, double* Lx, Int* negative, Int* failed_at) {
+  const Int n = blob[kN], nz = blob[kNz], ns = blob[kNumSuper], nu = blob[kNumUniq];
+  const Int* first = blob + blob[kOffFirst];
+  const Int* row_ptr = blob + blob[kOffRowPtr];
+  const Int* lx_ptr = blob + blob[kOffLxPtr];
+  const Int* rel_ptr = blob + blob[kOffRelPtr];
+  const Int* child_ptr = blob + blob[kOffChildPtr];
+  const Int* children = blob + blob[kOffChildren];
+  const Int* rows = blob + blob[kOffRows];
+  const Int* rel = blob + blob[kOffRel];
+  const Int* trip_uniq = blob + blob[kOffTripUniq];
+  const Int* uniq_pos = blob + blob[kOffUniqPos];
+  const Int* uniq_row = blob + blob[kOffUniqRow];
+  const Int* uniq_col = blob + blob[kOffUniqCol];
 
-// sum_p val[p] * y[idx[p]], unrolled with four partial sums.
-inline double dotGather(const Int* __restrict idx, const double* __restrict val, Int len, const double* __restrict y) {
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-  Int p = 0;
-  for (; p + 4 <= len; p += 4) {
-    s0 += val[p] * y[idx[p]];
-    s1 += val[p + 1] * y[idx[p + 1]];
-    s2 += val[p + 2] * y[idx[p + 2]];
-    s3 += val[p + 3] * y[idx[p + 3]];
+  std::vector<double> uv(static_cast<size_t>(nu), 0.0);
+  for (Int t = 0; t < nz; ++t)
+    if (trip_uniq[t] >= 0) uv[trip_uniq[t]] += vals[t];
+  // Symmetric equilibration (Ruiz, max norm): every row of diag(S) A diag(S) gets its largest
+  // entry near 1. The barrier terms span many orders of magnitude near convergence; scaling keeps
+  // the pivot test meaningful.
+  std::vector<double> rowmax(static_cast<size_t>(n));
+  for (Int j = 0; j < n; ++j) S[j] = 1.0;
+  for (int pass = 0; pass < 4; ++pass) {
+    std::fill(rowmax.begin(), rowmax.end(), 0.0);
+    for (Int u = 0; u < nu; ++u) {
+      const double a = std::abs(uv[u]);
+      rowmax[uniq_row[u]] = std::max(rowmax[uniq_row[u]], a);
+      rowmax[uniq_col[u]] = std::max(rowmax[uniq_col[u]], a);
+    }
+    for (Int j = 0; j < n; ++j) {
+      const double m = rowmax[j];
+      rowmax[j] = m > 0.0 && std::isfinite(m) ? 1.0 / std::sqrt(m) : 1.0;
+      S[j] *= rowmax[j];
+    }
+    for (Int u = 0; u < nu; ++u) uv[u] *= rowmax[uniq_row[u]] * rowmax[uniq_col[u]];
   }
-  for (; p < len; ++p) s0 += val[p] * y[idx[p]];
-  return (s0 + s1) + (s2 + s3);
-}
-
-// Up-looking LDL^T of the permuted matrix: row k of L from a sparse triangular solve along the
-// elimination tree. Lp has the column starts; Li, Lx are filled column by column.
-Numeric numeric(const Pattern& P, const std::vector<double>& v, const Int* perm, const Int* pinv,
-                const std::vector<Int>& parent, const Int* Lp, Int* Li, double* Lx, double* D, Int* negative,
-                Int* failed_at) {
-  const Int n = P.n;
-  std::vector<double> y(static_cast<size_t>(n), 0.0);
-  std::vector<Int> pattern(static_cast<size_t>(n)), flag(static_cast<size_t>(n), -1), fill(static_cast<size_t>(n), 0);
+  std::fill(Lx, Lx + blob[kLxSize], 0.0);
+  // magnitude[i]: of the terms that make pivot i, so a pivot lost in their rounding counts as zero.
+  std::vector<double> magnitude(static_cast<size_t>(n), 0.0);
+  for (Int u = 0; u < nu; ++u) {
+    Lx[uniq_pos[u]] = uv[u];
+    if (uniq_row[u] == uniq_col[u]) magnitude[uniq_row[u]] = std::abs(uv[u]);
+  }
   const double tiny = 1e-14;  // the matrix is equilibrated: entries at most ~1
+  // Scratch, not initialized: every entry is written before it is read.
+  const std::unique_ptr<double[]> stack(new double[static_cast<size_t>(blob[kStackSize]) + 1]);
+  const std::unique_ptr<double[]> update(new double[static_cast<size_t>(blob[kMaxUpdate]) + 1]);
+  const std::unique_ptr<double[]> coef(new double[static_cast<size_t>(blob[kMaxFront]) + 1]);
+  size_t top = 0;
   *negative = 0;
-  for (Int k = 0; k < n; ++k) {
-    flag[k] = k;
-    Int top = n;
-    const Int col = perm[k];
-    for (Int q = P.colptr[col]; q < P.colptr[col + 1]; ++q) {
-      Int i = pinv[P.rowind[q]];
-      if (i > k) continue;
-      y[i] += v[q];
-      Int len = 0;
-      for (; flag[i] != k; i = parent[i]) {
-        pattern[len++] = i;
-        flag[i] = k;
+  for (Int s = 0; s < ns; ++s) {
+    const Int f = first[s], k = first[s + 1] - f, m = row_ptr[s + 1] - row_ptr[s], mu = m - k;
+    const Int* R = rows + row_ptr[s];
+    double* B = Lx + lx_ptr[s];
+    double* U = update.get();
+    std::fill(U, U + packedSize(mu), 0.0);
+    // Extend-add the children's update matrices (the top of the stack, last child on top).
+    for (Int q = child_ptr[s + 1] - 1; q >= child_ptr[s]; --q) {
+      const Int c = children[q];
+      const Int mc = rel_ptr[c + 1] - rel_ptr[c];
+      top -= static_cast<size_t>(packedSize(mc));
+      const double* Uc = stack.get() + top;
+      const Int* rc = rel + rel_ptr[c];
+      for (Int jj = 0; jj < mc; ++jj) {
+        const Int cj = rc[jj];
+        const double* ucol = Uc + packedColumn(mc, jj) - jj;  // ucol[ii], ii >= jj
+        if (cj < k) {
+          double* dst = B + static_cast<size_t>(cj) * m;
+          for (Int ii = jj; ii < mc; ++ii) dst[rc[ii]] += ucol[ii];
+        } else {
+          double* dst = U + packedColumn(mu, cj - k);  // dst[i - cj] is row i of column cj
+          for (Int ii = jj; ii < mc; ++ii) dst[rc[ii] - cj] += ucol[ii];
+        }
       }
-      while (len > 0) pattern[--top] = pattern[--len];
     }
-    double d = y[k];
-    double magnitude = std::abs(d);  // of the terms that make d: a pivot lost in their rounding is zero
-    y[k] = 0.0;
-    for (; top < n; ++top) {
-      const Int i = pattern[top];
-      const double yi = y[i];
-      y[i] = 0.0;
-      const Int end = Lp[i] + fill[i];
-      axpyScatter(Li + Lp[i], Lx + Lp[i], end - Lp[i], yi, y.data());
-      const double lki = yi / D[i];
-      d -= lki * yi;
-      magnitude += std::abs(lki * yi);
-      Li[end] = k;
-      Lx[end] = lki;
-      ++fill[i];
+    // Dense LDL^T of the block's k columns, left-looking: column c takes the updates of the
+    // columns before it, then gives its pivot.
+    for (Int c = 0; c < k; ++c) {
+      double* bc = B + static_cast<size_t>(c) * m;
+      for (Int j = 0; j < c; ++j) coef[j] = B[static_cast<size_t>(j) * m + c] * D[f + j];
+      subtractColumns(bc + c, m - c, B + c, m, coef.get(), c);
+      const double d = bc[c];
+      if (!(std::abs(d) > tiny + 1e-11 * magnitude[f + c])) {  // also NaN
+        *failed_at = f + c;
+        return Numeric::kZeroPivot;
+      }
+      if (d < 0.0) ++*negative;
+      D[f + c] = d;
+      const double inv = 1.0 / d;
+      for (Int i = c + 1; i < m; ++i) {
+        const double y = bc[i], l = y * inv;
+        magnitude[R[i]] += std::abs(l * y);
+        bc[i] = l;
+      }
     }
-    if (!(std::abs(d) > tiny + 1e-11 * magnitude)) {  // also NaN
-      *failed_at = k;
-      return Numeric::kZeroPivot;
+    if (mu == 0) continue;
+    // U -= L21 D L21^T (lower part), then onto the stack for the parent.
+    for (Int cc = 0; cc < mu; ++cc) {
+      for (Int j = 0; j < k; ++j) coef[j] = B[static_cast<size_t>(j) * m + k + cc] * D[f + j];
+      subtractColumns(U + packedColumn(mu, cc), mu - cc, B + k + cc, m, coef.get(), k);
     }
-    if (d < 0.0) ++*negative;
-    D[k] = d;
+    const int64_t size = packedSize(mu);
+    std::copy(U, U + size, stack.get() + top);
+    top += static_cast<size_t>(size);
   }
   return Numeric::kOk;
 }
 
-// The symbolic work of a factorization (the full pattern, the map from Ipopt's triplets into it,
-// the elimination tree and the inverse order) is kept at the start of IW, which Ipopt leaves
-// alone between factorizations; the pattern of L follows it. IKEEP[n + 1] holds a token that
-// matches IW[1] while the cache is valid.
-//   IW[0] offset of L's column pointers, IW[1] token, IW[2] n, IW[3] nz, IW[4] entries of the
-//   pattern, IW[5..] column pointers (n + 1), row indices, triplet map (2 nz), tree (n), pinv (n).
-constexpr Int kCacheHeader = 5;
-
-int64_t cacheSize(const Pattern& P, Int nz) {
-  return kCacheHeader + (P.n + 1) + static_cast<int64_t>(P.rowind.size()) + 2 * static_cast<int64_t>(nz) + 2 * P.n;
-}
-
-Int cacheToken(Int n, Int nz, int64_t entries) {
-  const uint32_t h = 0x9e3779b9u ^ (static_cast<uint32_t>(n) * 2654435761u) ^ (static_cast<uint32_t>(nz) * 40503u) ^
-                     static_cast<uint32_t>(entries);
-  return static_cast<Int>(h | 1u);  // never 0 (0 = no cache)
-}
-
-void writeCache(const Pattern& P, Int nz, const std::vector<Int>& pinv, const std::vector<Int>& parent, Int header,
-                Int* IW, Int* IKEEP) {
-  const Int n = P.n;
-  IW[0] = header;
-  IW[1] = cacheToken(n, nz, static_cast<int64_t>(P.rowind.size()));
-  IW[2] = n;
-  IW[3] = nz;
-  IW[4] = static_cast<Int>(P.rowind.size());
-  Int* w = IW + kCacheHeader;
-  w = std::copy(P.colptr.begin(), P.colptr.end(), w);
-  w = std::copy(P.rowind.begin(), P.rowind.end(), w);
-  w = std::copy(P.pos.begin(), P.pos.end(), w);
-  w = std::copy(parent.begin(), parent.end(), w);
-  std::copy(pinv.begin(), pinv.end(), w);
-  IKEEP[n + 1] = IW[1];
-}
-
-bool readCache(const Int* IW, Int liw, const Int* IKEEP, Int n, Int nz, Pattern* P, std::vector<Int>* pinv,
-               std::vector<Int>* parent) {
-  if (liw < kCacheHeader || IKEEP[n + 1] == 0 || IW[1] != IKEEP[n + 1] || IW[2] != n || IW[3] != nz) return false;
-  const int64_t entries = IW[4];
-  if (entries < 0 || IW[1] != cacheToken(n, nz, entries)) return false;
-  const int64_t size = kCacheHeader + (n + 1) + entries + 2 * static_cast<int64_t>(nz) + 2 * n;
-  if (IW[0] != size || size + n + 1 > liw) return false;
-  const Int* r = IW + kCacheHeader;
-  P->n = n;
-  P->colptr.assign(r, r + n + 1);
-  r += n + 1;
-  P->rowind.assign(r, r + entries);
-  r += entries;
-  P->pos.assign(r, r + 2 * static_cast<int64_t>(nz));
-  r += 2 * static_cast<int64_t>(nz);
-  parent->assign(r, r + n);
-  r += n;
-  pinv->assign(r, r + n);
-  return true;
+// Plain AMD on the pattern (no values yet): only to size the arrays before the first values come.
+std::vector<Int> structuralOrder(const Pattern& P) {
+  std::vector<Int> group(static_cast<size_t>(P.n));
+  std::vector<std::vector<Int>> members(static_cast<size_t>(P.n));
+  for (Int i = 0; i < P.n; ++i) {
+    group[i] = i;
+    members[i] = {i};
+  }
+  return orderGroups(P, group, P.n, members);
 }
 
 }  // namespace
@@ -405,22 +680,23 @@ void stride_kkt_ldl_analyse(Int* N, Int* NZ, const Int* IRN, const Int* ICN, Int
   for (int k = 0; k < 20; ++k) INFO[k] = 0;
   const Int n = *N;
   const Pattern P = buildPattern(n, *NZ, IRN, ICN);
-  const std::vector<Int> perm = structuralOrder(P);
-  std::vector<Int> pinv(static_cast<size_t>(n)), parent, count;
-  for (Int k = 0; k < n; ++k) pinv[perm[k]] = k;
-  symbolic(P, perm.data(), pinv.data(), &parent, &count);
-  double lnz = 0.0, ops = 0.0;
-  for (Int c : count) {
-    lnz += c;
-    ops += static_cast<double>(c) * c;
+  std::vector<Int> perm;
+  const std::vector<Int> blob = buildSymbolic(P, *NZ, IRN, ICN, structuralOrder(P), &perm);
+  double ops = 0.0;
+  {
+    const Int* first = blob.data() + blob[kOffFirst];
+    const Int* row_ptr = blob.data() + blob[kOffRowPtr];
+    for (Int s = 0; s < blob[kNumSuper]; ++s) {
+      const double m = row_ptr[s + 1] - row_ptr[s], k = first[s + 1] - first[s];
+      ops += k * m * m;  // ~ flops of its partial factorization
+    }
   }
   for (Int k = 0; k < n; ++k) IKEEP[k] = perm[k];
-  IKEEP[n] = 0;  // the order is structural only: remake it from the first values
-  IKEEP[n + 1] = 0;  // no cached symbolic factorization yet
-  // The order made from values may fill more: ask for twice the structural estimate.
-  const double est = 2.0 * lnz + n;
-  INFO[4] = static_cast<Int>(std::min(est + 2.0 * n, 2e9));       // reals: D, scaling and L
-  INFO[5] = static_cast<Int>(std::min(est + 2.0 * n + 1.0 + static_cast<double>(cacheSize(P, *NZ)), 2e9));  // + cache
+  IKEEP[n] = 0;      // the order is structural only: remake it from the first values
+  IKEEP[n + 1] = 0;  // no symbolic data in IW yet
+  // The order made from values may fill more: ask for twice the structural sizes.
+  INFO[4] = static_cast<Int>(std::min(2.0 * blob[kLxSize] + 2.0 * n, 2e9));  // reals: D, scaling and L
+  INFO[5] = static_cast<Int>(std::min(2.0 * blob[kSize] + n, 2e9));
   *NSTEPS = std::max<Int>(n, 1);  // Ipopt sizes ma27cd's integer workspace with it (unused)
   if (OPS) *OPS = ops;
 }
@@ -429,70 +705,53 @@ void stride_kkt_ldl_factor(Int* N, Int* NZ, const Int* IRN, const Int* ICN, doub
              Int* /*NSTEPS*/, Int* MAXFRT, Int* /*IW1*/, Int* /*ICNTL*/, double* CNTL, Int* INFO) {
   for (int k = 0; k < 20; ++k) INFO[k] = 0;
   const Int n = *N, nz = *NZ;
-  *MAXFRT = std::max<Int>(n, 1);  // ma27cd's real workspace: the permuted right-hand side
   // Ipopt raises the pivot tolerance when it finds the solves inaccurate: then remake the order
   // from the current values at every factorization.
   const bool fresh_order_requested = CNTL[0] > 1e-6;
   bool order_from_values = IKEEP[n] == kOrderFromValues && !fresh_order_requested;
-  Pattern P;
-  std::vector<Int> pinv, parent;
-  const bool cached = order_from_values && readCache(IW, *LIW, IKEEP, n, nz, &P, &pinv, &parent);
-  if (!cached) P = buildPattern(n, nz, IRN, ICN);
-  std::vector<double> v = scatterValues(P, nz, A);
-  const std::vector<double> scaling = equilibrate(P, &v);
+  bool have_symbolic = order_from_values && blobValid(IW, *LIW, IKEEP, n, nz);
+  const std::vector<double> vals(A, A + nz);  // A is overwritten by the factor
   for (int attempt = 0; attempt < 2; ++attempt) {
-    if (!order_from_values) {
-      const std::vector<Int> perm = valueOrder(P, v);
+    if (!have_symbolic) {
+      const Pattern P = buildPattern(n, nz, IRN, ICN);
+      std::vector<Int> order(IKEEP, IKEEP + n);
+      if (!order_from_values) {
+        std::vector<double> v = scatterValues(P, nz, vals.data());
+        equilibrate(P, &v);
+        order = valueOrder(P, v);
+        order_from_values = true;
+        attempt = 1;  // a fresh order gets no second try
+      }
+      std::vector<Int> perm;
+      const std::vector<Int> blob = buildSymbolic(P, nz, IRN, ICN, order, &perm);
       std::copy(perm.begin(), perm.end(), IKEEP);
       IKEEP[n] = kOrderFromValues;
-      order_from_values = true;
-      attempt = 1;  // a fresh order gets no second try
-    }
-    const Int* perm = IKEEP;
-    int64_t lnz = 0;
-    Int* Lp = nullptr;
-    if (cached && attempt == 0) {
-      Lp = IW + IW[0];  // the pattern of L is the previous factorization's
-      lnz = Lp[n];
-    } else {
-      std::vector<Int> count;
-      pinv.assign(static_cast<size_t>(n), 0);
-      for (Int k = 0; k < n; ++k) pinv[perm[k]] = k;
-      symbolic(P, perm, pinv.data(), &parent, &count);
-      for (Int c : count) lnz += c;
-      const int64_t header = cacheSize(P, nz);
-      const int64_t need_a = 2 * static_cast<int64_t>(n) + lnz, need_iw = header + (n + 1) + lnz + n;
-      if (need_iw > *LIW) {
+      IKEEP[n + 1] = 0;
+      if (blob[kSize] > *LIW) {
         INFO[0] = -3;
-        INFO[1] = static_cast<Int>(std::min<int64_t>(need_iw, INT32_MAX));
-        IKEEP[n + 1] = 0;
+        INFO[1] = blob[kSize];
         return;
       }
-      if (need_a > *LA) {
+      const int64_t need_a = 2 * static_cast<int64_t>(n) + blob[kLxSize];
+      if (need_a > *LA || nz > *LA) {
         INFO[0] = -4;
-        INFO[1] = static_cast<Int>(std::min<int64_t>(need_a, INT32_MAX));
-        IKEEP[n + 1] = 0;
+        INFO[1] = static_cast<Int>(std::min<int64_t>(std::max<int64_t>(need_a, nz), INT32_MAX));
         return;
       }
-      writeCache(P, nz, pinv, parent, static_cast<Int>(header), IW, IKEEP);
-      Lp = IW + header;
-      Lp[0] = 0;
-      for (Int k = 0; k < n; ++k) Lp[k + 1] = Lp[k] + count[k];
+      std::copy(blob.begin(), blob.end(), IW);
+      IKEEP[n + 1] = blob[kToken];
+      have_symbolic = true;
     }
-    Int* Li = Lp + n + 1;
-    Int* order = Li + lnz;
-    std::copy(perm, perm + n, order);
-    double* D = A;
-    std::copy(scaling.begin(), scaling.end(), A + n);
-    double* Lx = A + 2 * n;
+    *MAXFRT = n + 2 * std::max<Int>(IW[kMaxFront], 1);  // ma27cd's real workspace: the permuted rhs + 2 fronts
     Int negative = 0, failed_at = -1;
-    if (numeric(P, v, perm, pinv.data(), parent, Lp, Li, Lx, D, &negative, &failed_at) == Numeric::kOk) {
+    if (numeric(IW, vals.data(), A, A + n, A + 2 * n, &negative, &failed_at) == Numeric::kOk) {
       INFO[14] = negative;
       INFO[1] = n;  // rank
       return;
     }
     if (attempt == 0) {
       order_from_values = false;  // the pairs were chosen on older values: choose again
+      have_symbolic = false;
       continue;
     }
     INFO[0] = 3;  // rank deficient: Ipopt perturbs the system and factors again
@@ -506,22 +765,49 @@ void stride_kkt_ldl_solve(Int* N, double* A, Int* /*LA*/, Int* IW, Int* /*LIW*/,
              Int* /*IW1*/, Int* /*NSTEPS*/, Int* /*ICNTL*/, Int* INFO) {
   INFO[0] = 0;
   const Int n = *N;
-  const Int* Lp = IW + IW[0];
-  const Int* Li = Lp + n + 1;
-  const Int* order = Li + Lp[n];
+  const Int* blob = IW;
+  const Int ns = blob[kNumSuper];
+  const Int* perm = blob + blob[kOffPerm];
+  const Int* first = blob + blob[kOffFirst];
+  const Int* row_ptr = blob + blob[kOffRowPtr];
+  const Int* lx_ptr = blob + blob[kOffLxPtr];
+  const Int* rows = blob + blob[kOffRows];
   const double* D = A;
   const double* S = A + n;
   const double* Lx = A + 2 * n;
-  for (Int k = 0; k < n; ++k) W[k] = RHS[order[k]] * S[order[k]];
-  for (Int j = 0; j < n; ++j) {
-    const double wj = W[j];
-    if (wj != 0.0) axpyScatter(Li + Lp[j], Lx + Lp[j], Lp[j + 1] - Lp[j], wj, W);
+  double* tmp = W + n;               // one front's rows beyond its columns
+  double* sums = W + n + blob[kMaxFront];  // one value per column of a front
+  for (Int k = 0; k < n; ++k) W[k] = RHS[perm[k]] * S[k];
+  for (Int s = 0; s < ns; ++s) {  // L y = b
+    const Int f = first[s], k = first[s + 1] - f, m = row_ptr[s + 1] - row_ptr[s], mu = m - k;
+    const double* B = Lx + lx_ptr[s];
+    double* x = W + f;
+    for (Int j = 0; j + 1 < k; ++j)
+      if (x[j] != 0.0) subtractColumns(x + j + 1, k - j - 1, B + static_cast<size_t>(j) * m + j + 1, m, x + j, 1);
+    if (mu == 0) continue;
+    std::fill(tmp, tmp + mu, 0.0);
+    subtractColumns(tmp, mu, B + k, m, x, k);
+    const Int* R = rows + row_ptr[s] + k;
+    for (Int i = 0; i < mu; ++i) W[R[i]] += tmp[i];
   }
   for (Int j = 0; j < n; ++j) W[j] /= D[j];
-  for (Int j = n - 1; j >= 0; --j) {
-    W[j] -= dotGather(Li + Lp[j], Lx + Lp[j], Lp[j + 1] - Lp[j], W);
+  for (Int s = ns - 1; s >= 0; --s) {  // L' x = y
+    const Int f = first[s], k = first[s + 1] - f, m = row_ptr[s + 1] - row_ptr[s], mu = m - k;
+    const double* B = Lx + lx_ptr[s];
+    double* x = W + f;
+    const Int* R = rows + row_ptr[s] + k;
+    if (mu > 0) {
+      for (Int i = 0; i < mu; ++i) tmp[i] = W[R[i]];
+      transposedProduct(sums, mu, B + k, m, tmp, k);
+      for (Int j = 0; j < k; ++j) x[j] -= sums[j];
+    }
+    for (Int j = k - 2; j >= 0; --j) {
+      double dot = 0.0;
+      transposedProduct(&dot, k - j - 1, B + static_cast<size_t>(j) * m + j + 1, m, x + j + 1, 1);
+      x[j] -= dot;
+    }
   }
-  for (Int k = 0; k < n; ++k) RHS[order[k]] = W[k] * S[order[k]];
+  for (Int k = 0; k < n; ++k) RHS[perm[k]] = W[k] * S[k];
 }
 
 int stride_kkt_ldl_marker() { return 1; }

@@ -6,7 +6,8 @@ add_library(stride_wbc
   src/task_qp.cpp
   src/whole_body_controller.cpp
   src/contact_logic.cpp
-  src/stand_reference.cpp)
+  src/stand_reference.cpp
+  src/actuation_delay.cpp)
 target_include_directories(stride_wbc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_wbc PUBLIC Eigen3::Eigen stride_robot stride_robot_mujoco PRIVATE mujoco::mujoco)
 # ProxSuite is heavy to compile (~20 s): only task_qp.cpp includes it.

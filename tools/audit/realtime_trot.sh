@@ -6,6 +6,7 @@
 # WBC is not on). All LCM stays in a private network namespace.
 #
 #   tools/audit/realtime_trot.sh [--hog] [--duration S] [--out DIR] [--build DIR] [--scenario FILE] [--no-pin-mpc]
+#                                [--onboard-args "ARGS"]   (e.g. "--solver-csv /tmp/s.csv")
 # (--no-pin-mpc: the MPC and perception threads are not pinned; the walking stack pins perception
 # to the MPC's CPU, where it waits behind the MPC's solves.)
 #
@@ -18,6 +19,7 @@ out="$root/reports/realtime_trot"
 duration=60
 hog=0
 pin_mpc=1
+onboard_args=""
 scenario="$root/scenarios/flat_goal_3m.yaml"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -27,6 +29,7 @@ while [ $# -gt 0 ]; do
     --build) build="$2"; shift ;;
     --scenario) scenario="$2"; shift ;;
     --no-pin-mpc) pin_mpc=0 ;;
+    --onboard-args) onboard_args="$2"; shift ;;
     *) echo "realtime_trot.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift
@@ -39,7 +42,7 @@ other_cpu=0
 
 exec unshare -n bash -c '
   set -euo pipefail
-  build="$1"; out="$2"; duration="$3"; hog="$4"; scenario="$5"; wbc_cpu="$6"; other_cpu="$7"; pin_mpc="$9"
+  build="$1"; out="$2"; duration="$3"; hog="$4"; scenario="$5"; wbc_cpu="$6"; other_cpu="$7"; pin_mpc="$9"; onboard_args="${10}"
   mpc_pin=()
   [ "$pin_mpc" = 1 ] && mpc_pin=(--mpc-cpu "$other_cpu")
   ip link set lo up
@@ -53,7 +56,7 @@ exec unshare -n bash -c '
   fi
   sleep 0.5
   "$build/bin/stride_onboard" --scenario "$scenario" --gait trot --mode realtime --duration 0 \
-      --stream-end-timeout-s 0.5 --lcm-url "$url" --wbc-cpu "$wbc_cpu" "${mpc_pin[@]}" \
+      --stream-end-timeout-s 0.5 --lcm-url "$url" --wbc-cpu "$wbc_cpu" "${mpc_pin[@]}" $onboard_args \
       > "$out/onboard.out" 2> "$out/onboard.err" & onboard=$!
   sleep 0.5
   "$build/bin/stride_sim" --scenario "$scenario" --mode realtime --duration "$duration" --lcm-url "$url" \
@@ -68,4 +71,4 @@ exec unshare -n bash -c '
   "$build/bin/stride_audit" --log "$out/run.lcmlog" --out-dir "$out/audit" --threshold wbc.miss_rate=0.001 \
       > "$out/audit.out" || true
   python3 "$8" "$out"
-' bash "$build" "$out" "$duration" "$hog" "$scenario" "$wbc_cpu" "$other_cpu" "$root/tools/audit/rt_figures.py" "$pin_mpc"
+' bash "$build" "$out" "$duration" "$hog" "$scenario" "$wbc_cpu" "$other_cpu" "$root/tools/audit/rt_figures.py" "$pin_mpc" "$onboard_args"

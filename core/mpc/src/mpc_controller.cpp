@@ -95,7 +95,7 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
   options.best_iterate_group_limits = config_.accept_group_limits;
   options.best_iterate_default_limit = config_.accept_max_violation;
   if (!prev) options.max_iterations = std::max(options.max_iterations, config_.first_cycle_max_iterations);
-  if (wall_limit_s_ > 0.0) options.max_wall_time_s = wall_limit_s_;
+  if (wall_limit_s_ > 0.0) options.max_wall_time_s = std::max(1e-3, wall_limit_s_ - 1e-3 * report->init_ms);
   const bool duals = config_.reuse_duals && prev && last_point_.lambda.size() == static_cast<size_t>(problem->numConstraints()) &&
                      last_point_.z_lower.size() == x0.size();
   const planner::SolveResult r = planner::solve(*problem, x0, options, config_.in_solver_updates ? &provider : nullptr,

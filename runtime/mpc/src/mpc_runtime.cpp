@@ -237,9 +237,12 @@ void PlanReferenceSource::sampleReference(double t, const wbc::WbcState& state, 
                                           wbc::WbcReference* ref) {
   history_->push(state, /*may_block=*/barrier_ != nullptr);  // real time: never wait on the WBC thread
   if (barrier_) barrier_->waitForPlansUpTo(t);  // normally done already in waitUntilReady()
+  // With a preview (actuation delay) the plan in force at t is sampled where the command acts;
+  // the plan that starts within the preview is not waited for (lockstep: it may not exist yet).
+  const double ts = t + preview_s_;
   const mpc::MpcPlan* p = plans_->active(t);
-  if (p && p->covers(t)) {
-    *ref = mpc::toReference(*p, t, model_);
+  if (p && p->covers(t) && p->covers(ts)) {
+    *ref = mpc::toReference(*p, ts, model_);
     plan_t0_ = p->t0;
     plan_in_force_ = had_plan_ = true;
     holding_ = false;
@@ -248,7 +251,7 @@ void PlanReferenceSource::sampleReference(double t, const wbc::WbcState& state, 
   plan_in_force_ = false;
   if (!had_plan_) {
     if (!stand_up_.started()) stand_up_.start(t, state, feet);
-    stand_up_.sample(t, ref);
+    stand_up_.sample(ts, ref);
     return;
   }
   if (!holding_) {
@@ -261,7 +264,7 @@ void PlanReferenceSource::sampleReference(double t, const wbc::WbcState& state, 
     holding_ = true;
     ++hold_events_;
   }
-  hold_.sample(t, ref);
+  hold_.sample(ts, ref);
 }
 
 }  // namespace stride::runtime

@@ -105,7 +105,9 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
       double sum = 0.0, lowest = 1e300;
       int n = 0;
       for (int i = 0; i < 4; ++i) {
-        const double z = (s.base_pos + R * robot_.footPositionBase(i, s.q.segment<3>(3 * i))).z() - robot_.footRadius();
+        const Eigen::Vector3d foot = s.base_pos + R * robot_.footPositionBase(i, s.q.segment<3>(3 * i));
+        const double z = foot.z() - robot_.footRadius();
+        p->feet[static_cast<size_t>(i)] = {foot.x(), foot.y(), z, s.foot_contact[static_cast<size_t>(i)]};
         lowest = std::min(lowest, z);
         if (s.foot_contact[static_cast<size_t>(i)]) {
           sum += z;
@@ -113,6 +115,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
         }
       }
       p->ground = n > 0 ? sum / n : lowest;
+      p->have_feet = true;
       return true;
     };
     perception_ = std::make_unique<PerceptionRuntime>(pc, pose);

@@ -40,6 +40,8 @@ const char* kUsage =
     "Real time (--mode realtime; the same threads as lockstep, only the clock differs):\n"
     "  --wbc-cpu N, --mpc-cpu N     pin the WBC / MPC thread to a CPU (default: not pinned)\n"
     "  --no-rt                      do not ask for SCHED_FIFO (default: WBC 80 > MPC 60 > perception 40)\n"
+    "  --delay-compensation auto|off|MS  actuation delay the WBC predicts its state through (default auto:\n"
+    "                               estimated from the applied torques the robot side reports; MS: fixed)\n"
     "  --no-mlock                   do not lock memory (default: mlockall where permitted)\n"
     "  Where SCHED_FIFO, affinity or mlockall are not permitted, one line on stderr says so, the run\n"
     "  goes on, and timing_stats_t (rt_priority, memory_locked) and the summary carry the flags.\n";
@@ -112,6 +114,15 @@ int main(int argc, char** argv) {
     }
     else if (opt == "--wbc-cpu") cfg.loop.cpu = static_cast<int>(number(opt, value(), 0, 1023));
     else if (opt == "--mpc-cpu") mpc_cpu = static_cast<int>(number(opt, value(), 0, 1023));
+    else if (opt == "--delay-compensation") {
+      const std::string v = value();
+      if (v == "auto") cfg.loop.delay_compensation = WbcLoopOptions::DelayCompensation::Auto;
+      else if (v == "off") cfg.loop.delay_compensation = WbcLoopOptions::DelayCompensation::Off;
+      else {
+        cfg.loop.delay_compensation = WbcLoopOptions::DelayCompensation::Fixed;
+        cfg.loop.fixed_delay_ticks = static_cast<int>(std::lround(number(opt, v, 0, 80) / 2.5));
+      }
+    }
     else if (opt == "--no-rt") realtime_priorities = false;
     else if (opt == "--no-mlock") cfg.lock_memory = false;
     else usageError("unknown option '" + opt + "'");

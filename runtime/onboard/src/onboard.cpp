@@ -128,6 +128,14 @@ std::string runOnboard(const OnboardConfig& config) {
   j["failed_solves"] = st.failed_solves;
   j["fallbacks"] = st.fallbacks;
   j["regain_events"] = st.regain_events;
+  j["actuation_delay"] = {{"compensation", loop.delay_compensation == WbcLoopOptions::DelayCompensation::Off
+                                               ? "off"
+                                               : (loop.delay_compensation == WbcLoopOptions::DelayCompensation::Auto ? "auto" : "fixed")},
+                          {"estimator_lag_ticks", st.estimator_lag_ticks},
+                          {"baseline_lag_ticks", loop.baseline_lag_ticks},
+                          {"compensated_ms_last", 2.5 * st.actuation_delay_ticks},
+                          {"compensated_ms_max", 2.5 * st.max_actuation_delay_ticks},
+                          {"compensated_ticks", st.delay_compensated_ticks}};
   const HalCounters& hc = hal.counters();
   nlohmann::json rej = nlohmann::json::object();
   for (int r = 0; r < kNumRejectReasons; ++r) rej[rejectReasonName(static_cast<RejectReason>(r))] = hc.rejected[static_cast<size_t>(r)];

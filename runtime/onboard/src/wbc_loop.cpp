@@ -23,7 +23,8 @@ void fnv(std::uint64_t* h, const void* data, size_t n) {
 WbcLoop::WbcLoop(const WbcLoopOptions& options, Hal* hal, RuntimeClock* clock, wbc::WholeBodyController* wbc,
                  ReferenceSource* reference)
     : options_(options), hal_(hal), clock_(clock), wbc_(wbc), reference_(reference),
-      timing_("wbc", static_cast<double>(options.period) * 1e-6, 16384) {
+      timing_("wbc", static_cast<double>(options.period) * 1e-6, 16384),
+      delay_estimator_(wbc::JointVector::Constant(wbc->gains().torque_limit)) {
   const double period_s = toSeconds(options_.period);
   const size_t expected = options_.duration_s > 0 ? static_cast<size_t>(options_.duration_s / period_s) + 16 : 400 * 600;
   stats_.exec_ms.reserve(expected);
@@ -59,6 +60,7 @@ void WbcLoop::writeDamping(std::int64_t state_seq) {
   cmd_.kd.fill(options_.damping_kd);
   cmd_.q_des.fill(0.0);
   cmd_.qd_des.fill(0.0);
+  delay_estimator_.recordCommand({});  // no torque evidence while damping
   hal_->write(cmd_);
   digest(cmd_);
   ++stats_.commands;
@@ -93,8 +95,30 @@ void WbcLoop::tick(const SensorFrame& frame, Nanos release, Nanos release_mono, 
       for (int leg = 0; leg < wbc::kNumLegs; ++leg) feet_[static_cast<size_t>(leg)] = model.footPosition(leg);
       feet_valid_ = true;
     }
+    // Actuation delay: the command acts `delay` ticks from now, on the state predicted for then.
+    int delay = 0;
+    if (options_.delay_compensation == WbcLoopOptions::DelayCompensation::Fixed) {
+      delay = options_.fixed_delay_ticks;
+    } else if (options_.delay_compensation == WbcLoopOptions::DelayCompensation::Auto) {
+      wbc::JointVector tau;
+      for (int j = 0; j < wbc::kNumJoints; ++j) tau[j] = frame.joint_tau[static_cast<size_t>(j)];
+      delay_estimator_.observe(tau, state_.q, state_.qd);
+      if (delay_estimator_.bestLag() >= 0) delay = delay_estimator_.bestLag() - options_.baseline_lag_ticks;
+    }
+    delay = std::clamp(delay, 0, std::min(options_.max_compensated_ticks, wbc::DelayPredictor::kMaxTicks));
+    stats_.actuation_delay_ticks = delay;
+    stats_.max_actuation_delay_ticks = std::max(stats_.max_actuation_delay_ticks, delay);
+    const double dt = toSeconds(options_.period);
+    reference_->setPreview(delay * dt);
     reference_->sample(t, state_, feet_, &ref_);
-    const wbc::WbcOutput& out = wbc_->tick(state_, ref_);
+    const wbc::WbcState* acted_on = &state_;
+    if (delay > 0) {
+      predicted_ = delay_predictor_.predict(state_, delay, dt);
+      acted_on = &predicted_;
+      ++stats_.delay_compensated_ticks;
+    }
+    const wbc::WbcOutput& out = wbc_->tick(*acted_on, ref_);
+    delay_predictor_.record(out.qdd);
     if (stats_.qp_iterations.size() < stats_.qp_iterations.capacity()) stats_.qp_iterations.push_back(out.iterations);
     if (commanding) {
       cmd_.state_seq = frame.seq;
@@ -110,6 +134,16 @@ void WbcLoop::tick(const SensorFrame& frame, Nanos release, Nanos release_mono, 
       hal_->write(cmd_);
       digest(cmd_);
       ++stats_.commands;
+      wbc::JointCommandRecord rec;
+      rec.tau_ff = out.tau;
+      rec.q_des = out.q_des;
+      rec.qd_des = out.qd_des;
+      rec.kp = out.kp;
+      rec.kd = out.kd;
+      rec.valid = true;
+      delay_estimator_.recordCommand(rec);
+    } else {
+      delay_estimator_.recordCommand({});
     }
     // Tracking of the effective reference by the measured base.
     if (t >= options_.settle_s) {
@@ -210,6 +244,7 @@ void WbcLoop::run() {
   stats_.failed_solves = wbc_->failedSolves();
   stats_.fallbacks = wbc_->fallbacks();
   stats_.regain_events = wbc_->contacts().regainEvents();
+  stats_.estimator_lag_ticks = delay_estimator_.bestLag();
   for (const auto& js : joint_speed_) {
     if (js.first >= stats_.last_time_s - 1.0) stats_.max_joint_speed_last_s = std::max(stats_.max_joint_speed_last_s, js.second);
   }

@@ -1,5 +1,7 @@
 #include "stride/runtime/perception_pipeline.hpp"
 
+#include <algorithm>
+
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -54,12 +56,51 @@ bool PerceptionPipeline::addFrame(const stride_lcm::depth_points_t& f, double no
   return true;
 }
 
+namespace {
+// Bilinear-free look-up: the filled height of the cell containing (x, y); NaN outside the map.
+double filledAt(const elevation::TerrainSnapshot& s, double x, double y) {
+  const int c = static_cast<int>(std::lround((x - s.origin_x) / s.resolution));
+  const int r = static_cast<int>(std::lround((y - s.origin_y) / s.resolution));
+  if (r < 0 || c < 0 || r >= s.rows || c >= s.cols) return std::numeric_limits<double>::quiet_NaN();
+  return s.filled[s.index(r, c)];
+}
+void shiftHeights(std::vector<float>* v, float dz) {
+  for (float& h : *v) h -= dz;
+}
+}  // namespace
+
 std::shared_ptr<const elevation::TerrainSnapshot> PerceptionPipeline::update(double now_s, double x, double y, double yaw,
-                                                                             double ground) {
+                                                                             double ground, const FootGrounds* feet) {
   map_.recenter(x, y);
   map_.age(now_s);
   ++counters_.snapshots;
-  return processor_.process(map_, x, y, yaw, ground);
+  // Unknown regions relax to the feet's ground as the (biased) map sees it.
+  auto snap = processor_.process(map_, x, y, yaw, ground + vertical_offset_);
+  if (!config_.register_to_feet) return snap;
+  if (feet && counters_.frames_fused > 0) {
+    double residual[4];
+    int n = 0;
+    for (const FootGround& f : *feet) {
+      if (!f.contact) continue;
+      const double r = filledAt(*snap, f.x, f.y) - f.z;
+      if (std::isfinite(r) && std::abs(r) <= config_.max_registration_m) residual[n++] = r;
+    }
+    if (n > 0) {
+      for (int a = 1; a < n; ++a)  // insertion sort of <= 4 values
+        for (int b = a; b > 0 && residual[b - 1] > residual[b]; --b) std::swap(residual[b - 1], residual[b]);
+      const double median = n % 2 ? residual[n / 2] : 0.5 * (residual[n / 2 - 1] + residual[n / 2]);
+      vertical_offset_ += config_.registration_gain * (median - vertical_offset_);
+      max_abs_offset_ = std::max(max_abs_offset_, std::abs(vertical_offset_));
+    }
+  }
+  if (vertical_offset_ == 0.0) return snap;
+  auto corrected = std::make_shared<elevation::TerrainSnapshot>(*snap);
+  const float dz = static_cast<float>(vertical_offset_);
+  shiftHeights(&corrected->raw, dz);  // NaN stays NaN
+  shiftHeights(&corrected->filled, dz);
+  shiftHeights(&corrected->foot, dz);
+  shiftHeights(&corrected->smooth, dz);
+  return corrected;
 }
 
 stride_lcm::height_map_t PerceptionPipeline::coarseMap(const elevation::TerrainSnapshot& s, int64_t utime, int64_t seq) const {

@@ -143,7 +143,7 @@ void PerceptionRuntime::release(double t) {
     return;
   }
   const auto w2 = std::chrono::steady_clock::now();
-  auto snap = pipeline_.update(t, pose.x, pose.y, pose.yaw, pose.ground);
+  auto snap = pipeline_.update(t, pose.x, pose.y, pose.yaw, pose.ground, pose.have_feet ? &pose.feet : nullptr);
   auto terrain = std::make_shared<const elevation::HeightMapTerrain>(snap);
   {
     std::lock_guard<std::mutex> lock(snap_mutex_);
@@ -220,6 +220,7 @@ nlohmann::json PerceptionRuntime::summary(const TruthFn& truth) const {
   j["longest_depth_gap_s"] = longest_gap_s_;
   j["watermark_timeouts"] = watermark_timeouts_;
   j["updates_without_pose"] = no_pose_;
+  j["map_vertical_offset_m"] = {{"last", pipeline_.verticalOffset()}, {"max_abs", pipeline_.maxAbsVerticalOffset()}};
   if (truth) {
     // Evaluation against the scene (never used by the runtime): each kept snapshot, and overall.
     double se = 0.0, se_off = 0.0, worst_off = 0.0, max_abs = 0.0;

@@ -68,8 +68,9 @@ struct MpcRuntimeConfig {
   // solve can finish before the plan's start; while it is pending the MPC releases wait.
   // <= 1/f (lockstep): one period, like every other cycle.
   double cold_start_lead_s = 0.0;
-  // Real time: each solve stops (best iterate) this long before its plan's start.
-  double deadline_margin_s = 0.005;
+  // Real time: each solve stops (best iterate) this long before its plan's start (Ipopt checks
+  // the wall time once per iteration, so the margin covers one iteration and the plan's checks).
+  double deadline_margin_s = 0.012;
   mpc::MpcConfig mpc;
   std::vector<ForcedSolverFailure> forced_failures;
 };

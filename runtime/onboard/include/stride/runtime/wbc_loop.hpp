@@ -10,6 +10,7 @@
 #include <stride/runtime/hal.hpp>
 #include <stride/runtime/periodic_task.hpp>
 #include <stride/runtime/timing_recorder.hpp>
+#include <stride/wbc/actuation_delay.hpp>
 #include <stride/wbc/stand_reference.hpp>
 #include <stride/wbc/whole_body_controller.hpp>
 
@@ -34,6 +35,12 @@ class ReferenceSource {
   virtual void waitUntilReady(double /*t*/) {}
   // Age (ms) of the plan the last sample() used, NaN without a plan.
   virtual double planAgeMs(double /*t*/) const { return std::numeric_limits<double>::quiet_NaN(); }
+  // Actuation-delay compensation: sample() gives the reference this long after t (the command
+  // acts then), while `state` stays the measurement of time t.
+  void setPreview(double seconds) { preview_s_ = seconds; }
+
+ protected:
+  double preview_s_ = 0.0;
 };
 
 class StandReferenceSource final : public ReferenceSource {
@@ -41,7 +48,7 @@ class StandReferenceSource final : public ReferenceSource {
   StandReferenceSource(const robot::RobotDescription& d, const wbc::StandMotion& m) : ref_(d, m) {}
   void sample(double t, const wbc::WbcState& state, const wbc::FootArray& feet, wbc::WbcReference* ref) override {
     if (!ref_.started()) ref_.start(t, state, feet);
-    ref_.sample(t, ref);
+    ref_.sample(t + preview_s_, ref);
   }
   const wbc::StandReference& reference() const { return ref_; }
 
@@ -61,6 +68,15 @@ struct WbcLoopOptions {
   double settle_s = 2.0;             // tracking errors are accumulated from this time on
   int rt_priority = 80;              // SCHED_FIFO where permitted (0: leave the default policy)
   int cpu = -1;                      // affinity, -1: none
+  // Actuation delay (commands acting later than the state they answer): estimated from the
+  // applied torques the robot side reports (auto), or fixed; the WBC then acts on the state
+  // predicted for when its command acts. baseline_lag_ticks: the estimator's lag without delay
+  // (a command answering state n is applied in the step after it, reported with state n + 1).
+  enum class DelayCompensation { Off, Auto, Fixed };
+  DelayCompensation delay_compensation = DelayCompensation::Auto;
+  int fixed_delay_ticks = 0;
+  int baseline_lag_ticks = 1;
+  int max_compensated_ticks = 16;    // 40 ms; a larger estimate is compensated only this far
 };
 
 // What the loop measured, for the run report (filled on the WBC thread, read after join).
@@ -82,6 +98,10 @@ struct WbcLoopStats {
   double max_speed_xy = 0;
   double max_joint_speed_last_s = 0;   // over the last second of the run
   bool rt_priority = false;           // SCHED_FIFO applied to the WBC thread (memory locking: runOnboard)
+  int actuation_delay_ticks = 0;      // compensated delay at the end of the run (estimated or fixed)
+  int estimator_lag_ticks = -1;       // the estimator's lag at the end (-1: no clear estimate)
+  int max_actuation_delay_ticks = 0;  // largest compensated during the run
+  std::int64_t delay_compensated_ticks = 0;  // ticks run on a predicted state
   std::uint64_t command_digest = 0xcbf29ce484222325ull;  // FNV-1a over the commands sent
 };
 
@@ -121,7 +141,10 @@ class WbcLoop {
   std::atomic<std::int64_t> ticks_{0};
   std::atomic<bool> rt_applied_{false};
   wbc::WbcState state_;
+  wbc::WbcState predicted_;
   wbc::WbcReference ref_;
+  wbc::ActuationDelayEstimator delay_estimator_;
+  wbc::DelayPredictor delay_predictor_;
   CommandFrame cmd_;
   std::int64_t tick_index_ = 0;
   struct Join {

@@ -9,6 +9,7 @@
 #include <stride_lcm/depth_points_t.hpp>
 #include <stride_lcm/height_map_t.hpp>
 
+#include <array>
 #include <map>
 #include <memory>
 #include <string>
@@ -22,7 +23,20 @@ struct PerceptionConfig {
   int max_points_per_frame = 200000;
   double max_frame_age_s = 0.5;   // frames older than this at fusion time are dropped
   int coarse_factor = 5;          // telemetry map: every 5th cell (10 cm)
+  // Vertical registration to the stance feet: the map's height under the feet in contact minus
+  // the feet's own ground height (leg kinematics) is a bias of the depth sensors' poses; its
+  // low-passed median is subtracted from the snapshots the planner gets (not from the fused map).
+  bool register_to_feet = true;
+  double registration_gain = 0.5;      // low-pass per update (6 Hz: ~0.3 s to converge)
+  double max_registration_m = 0.15;    // larger residuals are not a bias: ignored
 };
+
+// One foot for the registration: where it touches (world; z = bottom of the contact sphere).
+struct FootGround {
+  double x = 0.0, y = 0.0, z = 0.0;
+  bool contact = false;
+};
+using FootGrounds = std::array<FootGround, 4>;
 
 struct PerceptionCounters {
   int64_t frames_fused = 0;
@@ -41,8 +55,12 @@ class PerceptionPipeline {
   bool addFrame(const stride_lcm::depth_points_t& frame, double now_s);
 
   // Re-centres on the robot, ages cells, and processes the map into an immutable snapshot.
+  // feet (optional): the registration's measurements; without them the offset is kept.
   std::shared_ptr<const elevation::TerrainSnapshot> update(double now_s, double robot_x, double robot_y, double robot_yaw,
-                                                           double ground_height);
+                                                           double ground_height, const FootGrounds* feet = nullptr);
+  // The sensors' vertical bias removed from the snapshots (m; map minus feet).
+  double verticalOffset() const { return vertical_offset_; }
+  double maxAbsVerticalOffset() const { return max_abs_offset_; }
 
   // Every coarse_factor-th cell of the snapshot's raw map (NaN = unknown), for lcm-spy and logs.
   stride_lcm::height_map_t coarseMap(const elevation::TerrainSnapshot& snapshot, int64_t utime, int64_t seq) const;
@@ -58,6 +76,7 @@ class PerceptionPipeline {
   PerceptionCounters counters_;
   std::map<std::string, int64_t> last_utime_by_sensor_;
   double last_frame_time_;
+  double vertical_offset_ = 0.0, max_abs_offset_ = 0.0;
   std::vector<Eigen::Vector3f> world_points_;
 };
 

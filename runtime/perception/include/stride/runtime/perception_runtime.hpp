@@ -40,6 +40,8 @@ namespace stride::runtime {
 struct PerceptionPose {
   double x = 0.0, y = 0.0, yaw = 0.0;
   double ground = 0.0;  // m, height of the ground under the stance feet
+  FootGrounds feet{};   // for the map's vertical registration (perception_pipeline.hpp)
+  bool have_feet = false;
 };
 
 struct PerceptionRuntimeConfig {

@@ -134,3 +134,57 @@ TEST(PerceptionPipeline, RejectsMalformedAndStaleFramesAndKeepsTheMapThroughADro
       << "and aged by 2 s";
   EXPECT_LT(pipe.lastFrameTime(), 1.5);
 }
+
+// Depth whose sensor poses read 5 cm high (paper Fig. 10's height offsets): the stance feet,
+// standing on the true ground, expose the bias; the planner's snapshot has it removed.
+TEST(PerceptionPipeline, RegistersTheMapVerticallyToTheStanceFeet) {
+  constexpr double kBias = 0.05;
+  World w;
+  auto run = [&](bool register_to_feet, double* offset) {
+    runtime::PerceptionConfig cfg;
+    cfg.register_to_feet = register_to_feet;
+    runtime::PerceptionPipeline pipe(cfg);
+    sim::DepthSensor front(sim::frontDepthSensor(), 11), rear(sim::rearDepthSensor(), 12);
+    sim::DepthFrame f;
+    int64_t seq = 0;
+    std::shared_ptr<const elevation::TerrainSnapshot> snap;
+    runtime::FootGrounds feet;
+    for (int k = 0; k < 12; ++k) {
+      const double t = k / 6.0;
+      const int64_t utime = static_cast<int64_t>(std::llround(t * 1e6));
+      for (auto* sensor : {&front, &rear}) {
+        sensor->capture(w.model.model(), w.data.get(), w.model.index(), &f);
+        auto m = toMessage(f, sensor == &front ? "front" : "rear", utime, seq++);
+        m.sensor_pos[2] += kBias;
+        EXPECT_TRUE(pipe.addFrame(m, t));
+      }
+      for (int i = 0; i < 4; ++i) {
+        const robot::Vec3 p = w.desc.srbd().nominal_foot_base[static_cast<size_t>(i)] +
+                              robot::Vec3(0, 0, w.desc.srbd().nominal_base_height);
+        feet[static_cast<size_t>(i)] = {p.x(), p.y(), p.z() - w.desc.footRadius(), true};
+      }
+      snap = pipe.update(t, 0.0, 0.0, 0.0, 0.0, &feet);
+    }
+    *offset = pipe.verticalOffset();
+    // The flat ground in front of the robot (x in [0.5, 0.9]), as the planner gets it.
+    double sum = 0.0;
+    int n = 0;
+    for (int r = 0; r < snap->rows; ++r)
+      for (int c = 0; c < snap->cols; ++c) {
+        const double x = snap->origin_x + c * snap->resolution, y = snap->origin_y + r * snap->resolution;
+        if (x < 0.5 || x > 0.9 || std::abs(y) > 0.3 || !snap->known[snap->index(r, c)]) continue;
+        sum += snap->raw[snap->index(r, c)];
+        ++n;
+      }
+    EXPECT_GT(n, 100);
+    return sum / std::max(n, 1);
+  };
+  double offset_on = 0.0, offset_off = 0.0;
+  const double ground_on = run(true, &offset_on), ground_off = run(false, &offset_off);
+  std::printf("registered: offset %.4f m, ground reads %.4f m; unregistered: ground reads %.4f m\n", offset_on,
+              ground_on, ground_off);
+  EXPECT_NEAR(offset_on, kBias, 0.01);
+  EXPECT_NEAR(ground_on, 0.0, 0.01);
+  EXPECT_EQ(offset_off, 0.0);
+  EXPECT_NEAR(ground_off, kBias, 0.01) << "without registration the map keeps the sensors' bias";
+}

@@ -1,7 +1,6 @@
 // The trot under faults (issue #8's SIL fault matrix, the MPC cases), each a scenario file: the
 // robot reaches its 2 m goal without a fall and the report counts what was injected and what the
-// runtime did about it. Command delay (20 ms) and a perceived-terrain offset (0.05 m) are not
-// here: the trot falls under both today (see the closing notes).
+// runtime did about it. (The 2 s perception dropout is in test_perceptive.)
 #include "sil_run.hpp"
 
 #include <gtest/gtest.h>
@@ -11,8 +10,8 @@
 
 namespace {
 
-nlohmann::json trot(const std::string& file) {
-  const SilRun r = sil("--scenario " + scenario(file) + " --no-depth");
+nlohmann::json trot(const std::string& file, bool depth = false) {
+  const SilRun r = sil("--scenario " + scenario(file) + (depth ? "" : " --no-depth"));
   EXPECT_EQ(r.rc, 0) << r.out;
   const auto& j = r.report;
   std::printf("%s: reached %d fell %d, cycles %d replans %d fallbacks %d forced %d, rmse %.1f mm, sim faults %s\n",
@@ -50,4 +49,29 @@ TEST(TrotFaults, ThreeSolverFailuresInARowFallBackToThePreviousPlan) {
 TEST(TrotFaults, ALateralPushOf150NewtonsFor200Milliseconds) {
   const auto j = trot("faults_trot_push.yaml");
   EXPECT_EQ(j["sim"]["pushes_applied"].get<int>(), 1);
+}
+
+TEST(TrotFaults, TwentyMillisecondCommandDelayIsEstimatedAndCompensated) {
+  const auto j = trot("faults_trot_command_delay.yaml");
+  EXPECT_EQ(j["sim"]["faults"]["command_delay_ticks"].get<int>(), 8);
+  EXPECT_GT(j["sim"]["faults"]["commands_delayed"].get<int>(), 3900);
+  const auto& d = j["onboard"]["actuation_delay"];
+  // The WBC found the 8 ticks from the applied torques (lag 9 = 8 + the baseline 1) and predicted
+  // its state through them; without that the trot fell at 2.9 s.
+  EXPECT_EQ(d["estimator_lag_ticks"].get<int>(), 9) << d.dump();
+  EXPECT_DOUBLE_EQ(d["compensated_ms_last"].get<double>(), 20.0) << d.dump();
+  EXPECT_GT(d["compensated_ticks"].get<int>(), 3000) << d.dump();
+  EXPECT_LE(j.value("fallbacks", 999), 4);
+}
+
+TEST(TrotFaults, PerceivedTerrainFiveCentimetresHighIsRegisteredToTheFeet) {
+  const auto j = trot("faults_trot_terrain_offset.yaml", /*depth=*/true);
+  const auto& o = j["onboard"];
+  EXPECT_EQ(o.value("perception", ""), "on");
+  EXPECT_GT(j["sim"]["faults"]["depth_frames_offset"].get<int>(), 100) << "the sim offset the depth it sent";
+  // The map's bias against the stance feet is estimated and taken out of the planner's terrain:
+  // the map the planner got is within 1 cm of the true ground (without it: 5 cm, and a fall).
+  EXPECT_NEAR(o["map_vertical_offset_m"]["last"].get<double>(), 0.05, 0.01) << o["map_vertical_offset_m"].dump();
+  EXPECT_LT(o["map_check"]["rmse_off_edges_m"].get<double>(), 0.01) << o["map_check"].dump();
+  EXPECT_LE(j.value("fallbacks", 999), 6);
 }

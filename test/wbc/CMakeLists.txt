@@ -5,3 +5,4 @@ stride_add_gtest(test_wbc_contact LABEL unit SOURCES test_contact_logic.cpp test
 stride_add_gtest(test_wbc_no_alloc LABEL unit SOURCES test_no_allocation.cpp LIBS stride_wbc)
 # Closed loop with the simulator's physics in process (no LCM): swing and contact regain.
 stride_add_gtest(test_wbc_closed_loop LABEL unit SOURCES test_closed_loop.cpp LIBS stride_wbc stride_sim_core stride_scenario)
+stride_add_gtest(test_wbc_actuation_delay LABEL unit SOURCES test_actuation_delay.cpp LIBS stride_wbc)

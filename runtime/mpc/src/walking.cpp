@@ -88,6 +88,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
     PerceptionRuntimeConfig pc;
     pc.lockstep = options_.lockstep;
     pc.lcm_url = options_.lcm_url;
+    if (!options_.lockstep) pc.now_s = [this] { return toSeconds(clock_->now()); };
     pc.ignore_depth_from_s = options_.depth_ignore_from_s;
     pc.ignore_depth_for_s = options_.depth_ignore_for_s;
     // Planner heights from the filled map. The foot-sphere resting height

@@ -82,6 +82,13 @@ void PerceptionRuntime::onDepth(const stride_lcm::depth_points_t* msg) {
   }
   std::lock_guard<std::mutex> lock(rx_mutex_);
   queue_.push_back(*msg);
+  if (!config_.lockstep && config_.now_s) {
+    if (!have_offset_) {  // no state heard yet: this frame's own receive time
+      clock_offset_s_ = config_.now_s() - t;
+      have_offset_ = true;
+    }
+    queue_.back().utime += static_cast<int64_t>(std::llround(clock_offset_s_ * 1e6));
+  }
   // Should the perception thread stall, keep the newest frames only (bounded memory).
   while (queue_.size() > 64) queue_.pop_front();
 }
@@ -90,6 +97,12 @@ void PerceptionRuntime::onState(const stride_lcm::robot_state_t* msg) {
   const double t = static_cast<double>(msg->utime) * 1e-6;
   {
     std::lock_guard<std::mutex> lock(rx_mutex_);
+    if (!config_.lockstep && config_.now_s && std::isfinite(t)) {
+      const double sample = config_.now_s() - t;
+      if (!have_offset_ || sample < clock_offset_s_) clock_offset_s_ = sample;
+      else clock_offset_s_ += 1e-3 * (sample - clock_offset_s_);  // a robot side falling behind
+      have_offset_ = true;
+    }
     if (!(t > watermark_s_)) return;
     watermark_s_ = t;
   }
@@ -220,6 +233,7 @@ nlohmann::json PerceptionRuntime::summary(const TruthFn& truth) const {
   j["longest_depth_gap_s"] = longest_gap_s_;
   j["watermark_timeouts"] = watermark_timeouts_;
   j["updates_without_pose"] = no_pose_;
+  if (!config_.lockstep) j["depth_clock_offset_s"] = clock_offset_s_;
   j["map_vertical_offset_m"] = {{"last", pipeline_.verticalOffset()}, {"max_abs", pipeline_.maxAbsVerticalOffset()}};
   if (truth) {
     // Evaluation against the scene (never used by the runtime): each kept snapshot, and overall.

@@ -55,6 +55,10 @@ struct PerceptionRuntimeConfig {
   double ignore_depth_from_s = -1.0;
   double ignore_depth_for_s = 0.0;
   double keep_snapshot_every_s = 1.0;  // snapshots kept for the end-of-run map check
+  // Real time: the runtime clock (s). The robot side stamps depth with its own clock; the offset
+  // to the runtime clock is tracked from the state stream (smallest receive - stamp difference,
+  // slowly following increases) and depth stamps are moved onto the runtime clock with it.
+  std::function<double()> now_s;
 };
 
 class PerceptionRuntime {
@@ -109,6 +113,8 @@ class PerceptionRuntime {
   std::condition_variable rx_cv_;
   std::deque<stride_lcm::depth_points_t> queue_;
   double watermark_s_ = -1e300;  // newest state time heard
+  double clock_offset_s_ = 0.0;   // real time: runtime clock minus robot-side stamps
+  bool have_offset_ = false;
   std::atomic<int64_t> frames_received_{0}, frames_ignored_fault_{0}, frames_undecodable_{0};
 
   // Release side (perception thread).

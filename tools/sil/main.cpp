@@ -45,7 +45,7 @@ const char* kUsage =
     "usage: stride_sil --scenario FILE [options]\n"
     "  --gait stand|walk|trot|lmtr   overrides the scenario's gait (lmtr: the learned initializer)\n"
     "  --mpc-hz F                    MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
-    "  --max-iter N                  Ipopt iterations per MPC cycle (default: walk 30, trot 10)\n"
+    "  --max-iter N                  Ipopt iterations per MPC cycle (default: the gait preset's: walk 30, trot 20, lmtr 30)\n"
     "  --frames DIR                  the simulator renders PNG frames into DIR (every 0.5 s of sim time)\n"
     "  --artifacts DIR               walk/trot: write DIR/tracking.csv (planned vs executed) and\n"
     "                                DIR/solver.csv (cost, inf_pr per iteration per cycle)\n"

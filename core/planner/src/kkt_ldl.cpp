@@ -294,9 +294,9 @@ std::vector<Int> postorder(const std::vector<Int>& parent, const std::vector<Int
 // update matrix that receives its children's updates (extend-add through `rel`, each child
 // row's position in the parent's R) and passes its own on to its parent through a stack.
 enum Slot : Int {
-  kSize, kToken, kN, kNz, kNumSuper, kNumUniq, kLxSize, kMaxFront, kMaxUpdate, kStackSize,
-  kOffPerm, kOffFirst, kOffRowPtr, kOffLxPtr, kOffRelPtr, kOffChildPtr, kOffChildren, kOffRows, kOffRel,
-  kOffTripUniq, kOffUniqPos, kOffUniqRow, kOffUniqCol, kHeader
+  kSize, kToken, kN, kNz, kNumSuper, kNumUniq, kLxSize, kMaxFront, kMaxUpdate,
+  kOffPerm, kOffFirst, kOffRowPtr, kOffLxPtr, kOffRunPtr, kOffRuns, kOffRows, kOffRel,
+  kOffTripUniq, kOffUniqPos, kOffUniqRow, kOffUniqCol, kOffUniqPtr, kHeader
 };
 
 // Update matrices are kept packed: the lower triangle column by column.
@@ -373,11 +373,11 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
   {
     std::vector<Int> fillp(child_ptr.begin(), child_ptr.end() - 1);
     for (Int s = 0; s < ns; ++s)
-      if (sparent[s] >= 0) children[fillp[sparent[s]]++] = s;  // increasing order: the stack order
+      if (sparent[s] >= 0) children[fillp[sparent[s]]++] = s;
   }
   // Row structures, then each child's rows located in its parent's structure.
-  std::vector<Int> row_ptr(static_cast<size_t>(ns) + 1, 0), rows, rel_ptr(static_cast<size_t>(ns) + 1, 0), rel;
-  std::vector<Int> mark(static_cast<size_t>(n), -1), where(static_cast<size_t>(n), -1);
+  std::vector<Int> row_ptr(static_cast<size_t>(ns) + 1, 0), rows;
+  std::vector<Int> mark(static_cast<size_t>(n), -1);
   std::vector<Int> beyond;
   for (Int s = 0; s < ns; ++s) {
     const Int f = first[s], l = first[s + 1];
@@ -407,43 +407,37 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
     for (Int j = f; j < l; ++j) rows.push_back(j);
     rows.insert(rows.end(), beyond.begin(), beyond.end());
     row_ptr[s + 1] = static_cast<Int>(rows.size());
-    for (Int p = row_ptr[s]; p < row_ptr[s + 1]; ++p) where[rows[p]] = p - row_ptr[s];
-    for (Int q = child_ptr[s]; q < child_ptr[s + 1]; ++q) {
-      const Int c = children[q];
-      const Int kc = first[c + 1] - first[c];
-      for (Int p = row_ptr[c] + kc; p < row_ptr[c + 1]; ++p) rel.push_back(where[rows[p]]);
-    }
   }
-  // rel is grouped by parent above; index it by child.
-  {
-    std::vector<Int> by_child(rel.size());
-    std::vector<Int> src(static_cast<size_t>(ns), 0);
-    Int at = 0;
-    for (Int s = 0; s < ns; ++s)
-      for (Int q = child_ptr[s]; q < child_ptr[s + 1]; ++q) {
-        const Int c = children[q];
-        src[c] = at;
-        at += (row_ptr[c + 1] - row_ptr[c]) - (first[c + 1] - first[c]);
+  // Fan-out maps: supernode d's update (its rows beyond its columns, i.e. R_d[k..m)) goes to
+  // the supernodes owning those rows as columns. One run per target t: the update columns
+  // R_d[k + b .. k + e) are columns of t, and rel (mu - b entries) locates R_d[k + b .. m) in R_t.
+  std::vector<Int> run_ptr(static_cast<size_t>(ns) + 1, 0), runs, rel;  // runs: (t, b, e, rel offset)
+  for (Int d = 0; d < ns; ++d) {
+    const Int k = first[d + 1] - first[d], m = row_ptr[d + 1] - row_ptr[d];
+    const Int* R = rows.data() + row_ptr[d];
+    for (Int b = 0; b < m - k;) {
+      const Int t = super_of[R[k + b]];
+      Int e = b + 1;
+      while (e < m - k && R[k + e] < first[t + 1]) ++e;
+      runs.insert(runs.end(), {t, b, e, static_cast<Int>(rel.size())});
+      const Int* Rt = rows.data() + row_ptr[t];
+      const Int mt = row_ptr[t + 1] - row_ptr[t];
+      Int at = 0;
+      for (Int i = k + b; i < m; ++i) {  // both sorted: one merge walk
+        while (at < mt && Rt[at] < R[i]) ++at;
+        rel.push_back(at);
       }
-    for (Int c = 0; c < ns; ++c) rel_ptr[c + 1] = rel_ptr[c] + (sparent[c] >= 0 ? (row_ptr[c + 1] - row_ptr[c]) - (first[c + 1] - first[c]) : 0);
-    for (Int c = 0; c < ns; ++c)
-      if (sparent[c] >= 0) std::copy(rel.begin() + src[c], rel.begin() + src[c] + (rel_ptr[c + 1] - rel_ptr[c]), by_child.begin() + rel_ptr[c]);
-    rel.swap(by_child);
+      b = e;
+    }
+    run_ptr[d + 1] = static_cast<Int>(runs.size() / 4);
   }
   std::vector<Int> lx_ptr(static_cast<size_t>(ns) + 1, 0);
   Int max_front = 0, max_update = 0;
-  int64_t stack = 0, stack_peak = 0;
   for (Int s = 0; s < ns; ++s) {
     const int64_t m = row_ptr[s + 1] - row_ptr[s], k = first[s + 1] - first[s];
     lx_ptr[s + 1] = static_cast<Int>(lx_ptr[s] + m * k);
     max_front = std::max<Int>(max_front, static_cast<Int>(m));
     max_update = std::max<Int>(max_update, static_cast<Int>(packedSize(m - k)));
-    for (Int q = child_ptr[s]; q < child_ptr[s + 1]; ++q) {
-      const int64_t mc = (row_ptr[children[q] + 1] - row_ptr[children[q]]) - (first[children[q] + 1] - first[children[q]]);
-      stack -= packedSize(mc);
-    }
-    if (sparent[s] >= 0) stack += packedSize(m - k);
-    stack_peak = std::max(stack_peak, stack);
   }
   // Where each triplet's value goes in the blocks; duplicates share one unique entry.
   std::vector<Int> trip_uniq(static_cast<size_t>(nz), -1), uniq_pos, uniq_row, uniq_col;
@@ -467,6 +461,26 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
     trip_uniq[t] = pos_uniq[pos];
   }
   const Int nu = static_cast<Int>(uniq_pos.size());
+  {  // number the unique entries by position, so that each supernode's form one range
+    std::vector<Int> by_pos(static_cast<size_t>(nu)), renumber(static_cast<size_t>(nu));
+    for (Int u = 0; u < nu; ++u) by_pos[u] = u;
+    std::sort(by_pos.begin(), by_pos.end(), [&](Int a, Int b) { return uniq_pos[a] < uniq_pos[b]; });
+    std::vector<Int> p2(static_cast<size_t>(nu)), r2(static_cast<size_t>(nu)), c2(static_cast<size_t>(nu));
+    for (Int q = 0; q < nu; ++q) {
+      renumber[by_pos[q]] = q;
+      p2[q] = uniq_pos[by_pos[q]];
+      r2[q] = uniq_row[by_pos[q]];
+      c2[q] = uniq_col[by_pos[q]];
+    }
+    uniq_pos.swap(p2);
+    uniq_row.swap(r2);
+    uniq_col.swap(c2);
+    for (Int& t : trip_uniq)
+      if (t >= 0) t = renumber[t];
+  }
+  std::vector<Int> uniq_ptr(static_cast<size_t>(ns) + 1, 0);
+  for (Int u = 0; u < nu; ++u) ++uniq_ptr[super_of[uniq_col[u]] + 1];
+  for (Int q = 0; q < ns; ++q) uniq_ptr[q + 1] += uniq_ptr[q];
 
   std::vector<Int> blob(kHeader, 0);
   auto put = [&](Slot slot, const std::vector<Int>& v) {
@@ -477,15 +491,15 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
   put(kOffFirst, first);
   put(kOffRowPtr, row_ptr);
   put(kOffLxPtr, lx_ptr);
-  put(kOffRelPtr, rel_ptr);
-  put(kOffChildPtr, child_ptr);
-  put(kOffChildren, children);
+  put(kOffRunPtr, run_ptr);
+  put(kOffRuns, runs);
   put(kOffRows, rows);
   put(kOffRel, rel);
   put(kOffTripUniq, trip_uniq);
   put(kOffUniqPos, uniq_pos);
   put(kOffUniqRow, uniq_row);
   put(kOffUniqCol, uniq_col);
+  put(kOffUniqPtr, uniq_ptr);
   blob[kSize] = static_cast<Int>(blob.size());
   blob[kN] = n;
   blob[kNz] = nz;
@@ -494,7 +508,6 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
   blob[kLxSize] = lx_ptr[ns];
   blob[kMaxFront] = max_front;
   blob[kMaxUpdate] = max_update;
-  blob[kStackSize] = static_cast<Int>(stack_peak);
   blob[kToken] = blobToken(n, nz, blob[kSize]);
   *final_perm = perm;
   return blob;
@@ -522,7 +535,14 @@ STRIDE_KKT_KERNEL void subtractColumns(double* __restrict dst, Int len, const do
     const double* a3 = a2 + ld;
     for (Int i = 0; i < len; ++i) dst[i] -= (c0 * a0[i] + c1 * a1[i]) + (c2 * a2[i] + c3 * a3[i]);
   }
-  for (; j < ncols; ++j) {
+  if (j + 2 <= ncols) {
+    const double c0 = coef[j], c1 = coef[j + 1];
+    const double* a0 = src + static_cast<size_t>(j) * ld;
+    const double* a1 = a0 + ld;
+    for (Int i = 0; i < len; ++i) dst[i] -= c0 * a0[i] + c1 * a1[i];
+    j += 2;
+  }
+  if (j < ncols) {
     const double c0 = coef[j];
     const double* a0 = src + static_cast<size_t>(j) * ld;
     for (Int i = 0; i < len; ++i) dst[i] -= c0 * a0[i];
@@ -543,16 +563,17 @@ STRIDE_KKT_KERNEL void transposedProduct(double* __restrict out, Int len, const 
 
 enum class Numeric { kOk, kZeroPivot };
 
-// Multifrontal LDL^T without pivoting over the supernodes of `blob`. vals: Ipopt's nz triplet
-// values. Writes D (n), the symmetric scaling S (n, both in the permuted order) and the blocks Lx.
+// Supernodal LDL^T without pivoting over the supernodes of `blob`, right-looking: a factored
+// supernode's update goes straight into the blocks of the supernodes it updates (each update
+// entry moves once). vals: Ipopt's nz triplet values. Writes D (n), the symmetric scaling S (n,
+// both in the permuted order) and the blocks Lx.
 Numeric numeric(const Int* blob, const double* vals, double* D, double* S, double* Lx, Int* negative, Int* failed_at) {
   const Int n = blob[kN], nz = blob[kNz], ns = blob[kNumSuper], nu = blob[kNumUniq];
   const Int* first = blob + blob[kOffFirst];
   const Int* row_ptr = blob + blob[kOffRowPtr];
   const Int* lx_ptr = blob + blob[kOffLxPtr];
-  const Int* rel_ptr = blob + blob[kOffRelPtr];
-  const Int* child_ptr = blob + blob[kOffChildPtr];
-  const Int* children = blob + blob[kOffChildren];
+  const Int* run_ptr = blob + blob[kOffRunPtr];
+  const Int* runs = blob + blob[kOffRuns];
   const Int* rows = blob + blob[kOffRows];
   const Int* rel = blob + blob[kOffRel];
   const Int* trip_uniq = blob + blob[kOffTripUniq];
@@ -571,56 +592,39 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
   for (int pass = 0; pass < 4; ++pass) {
     std::fill(rowmax.begin(), rowmax.end(), 0.0);
     for (Int u = 0; u < nu; ++u) {
-      const double a = std::abs(uv[u]);
-      rowmax[uniq_row[u]] = std::max(rowmax[uniq_row[u]], a);
-      rowmax[uniq_col[u]] = std::max(rowmax[uniq_col[u]], a);
+      const Int r = uniq_row[u], c = uniq_col[u];
+      const double a = std::abs(uv[u]) * (S[r] * S[c]);
+      rowmax[r] = std::max(rowmax[r], a);
+      rowmax[c] = std::max(rowmax[c], a);
     }
     for (Int j = 0; j < n; ++j) {
       const double m = rowmax[j];
-      rowmax[j] = m > 0.0 && std::isfinite(m) ? 1.0 / std::sqrt(m) : 1.0;
-      S[j] *= rowmax[j];
+      S[j] *= m > 0.0 && std::isfinite(m) ? 1.0 / std::sqrt(m) : 1.0;
     }
-    for (Int u = 0; u < nu; ++u) uv[u] *= rowmax[uniq_row[u]] * rowmax[uniq_col[u]];
   }
-  std::fill(Lx, Lx + blob[kLxSize], 0.0);
+  // Blocks: lower parts zero (the upper part of a diagonal block is never read), then A.
   // magnitude[i]: of the terms that make pivot i, so a pivot lost in their rounding counts as zero.
   std::vector<double> magnitude(static_cast<size_t>(n), 0.0);
+  for (Int s = 0; s < ns; ++s) {
+    const Int k = first[s + 1] - first[s], m = row_ptr[s + 1] - row_ptr[s];
+    double* B = Lx + lx_ptr[s];
+    for (Int j = 0; j < k; ++j) std::fill(B + static_cast<size_t>(j) * m + j, B + static_cast<size_t>(j + 1) * m, 0.0);
+  }
   for (Int u = 0; u < nu; ++u) {
-    Lx[uniq_pos[u]] = uv[u];
-    if (uniq_row[u] == uniq_col[u]) magnitude[uniq_row[u]] = std::abs(uv[u]);
+    const Int r = uniq_row[u], c = uniq_col[u];
+    const double a = uv[u] * (S[r] * S[c]);
+    Lx[uniq_pos[u]] = a;
+    if (r == c) magnitude[r] = std::abs(a);
   }
   const double tiny = 1e-14;  // the matrix is equilibrated: entries at most ~1
   // Scratch, not initialized: every entry is written before it is read.
-  const std::unique_ptr<double[]> stack(new double[static_cast<size_t>(blob[kStackSize]) + 1]);
   const std::unique_ptr<double[]> update(new double[static_cast<size_t>(blob[kMaxUpdate]) + 1]);
   const std::unique_ptr<double[]> coef(new double[static_cast<size_t>(blob[kMaxFront]) + 1]);
-  size_t top = 0;
   *negative = 0;
   for (Int s = 0; s < ns; ++s) {
     const Int f = first[s], k = first[s + 1] - f, m = row_ptr[s + 1] - row_ptr[s], mu = m - k;
     const Int* R = rows + row_ptr[s];
     double* B = Lx + lx_ptr[s];
-    double* U = update.get();
-    std::fill(U, U + packedSize(mu), 0.0);
-    // Extend-add the children's update matrices (the top of the stack, last child on top).
-    for (Int q = child_ptr[s + 1] - 1; q >= child_ptr[s]; --q) {
-      const Int c = children[q];
-      const Int mc = rel_ptr[c + 1] - rel_ptr[c];
-      top -= static_cast<size_t>(packedSize(mc));
-      const double* Uc = stack.get() + top;
-      const Int* rc = rel + rel_ptr[c];
-      for (Int jj = 0; jj < mc; ++jj) {
-        const Int cj = rc[jj];
-        const double* ucol = Uc + packedColumn(mc, jj) - jj;  // ucol[ii], ii >= jj
-        if (cj < k) {
-          double* dst = B + static_cast<size_t>(cj) * m;
-          for (Int ii = jj; ii < mc; ++ii) dst[rc[ii]] += ucol[ii];
-        } else {
-          double* dst = U + packedColumn(mu, cj - k);  // dst[i - cj] is row i of column cj
-          for (Int ii = jj; ii < mc; ++ii) dst[rc[ii] - cj] += ucol[ii];
-        }
-      }
-    }
     // Dense LDL^T of the block's k columns, left-looking: column c takes the updates of the
     // columns before it, then gives its pivot.
     for (Int c = 0; c < k; ++c) {
@@ -642,14 +646,33 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
       }
     }
     if (mu == 0) continue;
-    // U -= L21 D L21^T (lower part), then onto the stack for the parent.
+    // U = -L21 D L21^T (packed lower), then added into the blocks it belongs to.
+    double* U = update.get();
     for (Int cc = 0; cc < mu; ++cc) {
       for (Int j = 0; j < k; ++j) coef[j] = B[static_cast<size_t>(j) * m + k + cc] * D[f + j];
-      subtractColumns(U + packedColumn(mu, cc), mu - cc, B + k + cc, m, coef.get(), k);
+      double* uc = U + packedColumn(mu, cc);
+      std::fill(uc, uc + (mu - cc), 0.0);
+      subtractColumns(uc, mu - cc, B + k + cc, m, coef.get(), k);
     }
-    const int64_t size = packedSize(mu);
-    std::copy(U, U + size, stack.get() + top);
-    top += static_cast<size_t>(size);
+    for (Int r = run_ptr[s]; r < run_ptr[s + 1]; ++r) {
+      const Int t = runs[4 * r], b = runs[4 * r + 1], e = runs[4 * r + 2];
+      const Int* rr = rel + runs[4 * r + 3];  // rr[i - b]: position of R[k + i] in R_t
+      const Int mt = row_ptr[t + 1] - row_ptr[t], ft = first[t];
+      double* Bt = Lx + lx_ptr[t];
+      const bool run_of_rows = rr[mu - 1 - b] - rr[0] == mu - 1 - b;
+      for (Int jj = b; jj < e; ++jj) {
+        double* dst = Bt + static_cast<size_t>(R[k + jj] - ft) * mt;
+        const double* uc = U + packedColumn(mu, jj);  // uc[ii - jj], ii >= jj
+        const Int* rj = rr + (jj - b);
+        const Int len = mu - jj;
+        if (run_of_rows) {
+          double* d0 = dst + rj[0];
+          for (Int i = 0; i < len; ++i) d0[i] += uc[i];
+        } else {
+          for (Int i = 0; i < len; ++i) dst[rj[i]] += uc[i];
+        }
+      }
+    }
   }
   return Numeric::kOk;
 }

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 
 using namespace stride;
 using planner::Vec3;
@@ -89,6 +90,46 @@ TEST(RecedingHorizon, CyclesReuseThePreviousPlanAndConverge) {
   }
   EXPECT_GT(swings_in_flight, 0) << "some cycle started with a foot mid-swing";
   EXPECT_GT(plan.sample(plan.endTime()).base_position.x(), 0.3) << "the plan moves towards the goal";
+}
+
+TEST(RecedingHorizon, SegmentGoalLimitsSidestepsAndTurnsInTheBodyFrame) {
+  mpc::SegmentLimits lim;
+  lim.max_distance = 0.42;  // the trot: 0.35 m/s over 1.2 s
+  planner::BaseState start;
+  bool clamped = false;
+  // Straight ahead: the forward limit, heading kept, in motion at the end.
+  planner::Goal g = mpc::segmentGoal(start, mpc::UserGoal{3.0, 0.0, 0.0}, lim, &clamped);
+  EXPECT_TRUE(clamped);
+  EXPECT_FALSE(g.stop);
+  EXPECT_NEAR(g.x, 0.42, 1e-12);
+  EXPECT_NEAR(g.yaw, 0.0, 1e-12);
+  // Sideways without a turn: the lateral limit (half the forward one by default).
+  g = mpc::segmentGoal(start, mpc::UserGoal{0.0, 1.0, 0.0}, lim, &clamped);
+  EXPECT_NEAR(g.y, lim.lateral(), 1e-12);
+  EXPECT_NEAR(lim.lateral(), 0.21, 1e-12);
+  // The same sidestep in a robot that faces +y is forward motion.
+  start.euler[2] = M_PI / 2;
+  g = mpc::segmentGoal(start, mpc::UserGoal{0.0, 1.0, M_PI / 2}, lim, &clamped);
+  EXPECT_NEAR(g.y, 0.42, 1e-12);
+  EXPECT_NEAR(g.x, 0.0, 1e-12);
+  // Sideways with a 90 degree turn: yaw clamped, the step shrunk by the turn's share and inside
+  // the ellipse in the heading halfway through the turn.
+  start.euler[2] = 0.0;
+  g = mpc::segmentGoal(start, mpc::UserGoal{0.0, 1.0, M_PI / 2}, lim, &clamped);
+  EXPECT_TRUE(clamped);
+  EXPECT_NEAR(g.yaw, lim.max_yaw, 1e-12);
+  const double mid = 0.5 * g.yaw, f = std::cos(mid) * g.x + std::sin(mid) * g.y, l = -std::sin(mid) * g.x + std::cos(mid) * g.y;
+  EXPECT_NEAR(std::hypot(f / lim.max_distance, l / lim.lateral()), std::sqrt(1.0 - lim.turn_share), 1e-9);
+  EXPECT_NEAR(std::atan2(g.y, g.x), M_PI / 2, 1e-12) << "towards the goal";
+  // Yaw wraps: from 170 to -170 degrees is a 20 degree turn, not 340.
+  start.euler[2] = 170.0 * M_PI / 180.0;
+  g = mpc::segmentGoal(start, mpc::UserGoal{0.0, 0.0, -170.0 * M_PI / 180.0}, lim, &clamped);
+  EXPECT_FALSE(clamped);
+  EXPECT_TRUE(g.stop);
+  EXPECT_NEAR(g.yaw, 190.0 * M_PI / 180.0, 1e-12);
+  // Unusable limits are named.
+  lim.max_yaw = 0.0;
+  EXPECT_THROW(mpc::segmentGoal(start, mpc::UserGoal{}, lim, nullptr), std::invalid_argument);
 }
 
 TEST(RecedingHorizon, PredictionBlendsPlanAndMeasuredError) {

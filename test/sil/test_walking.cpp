@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -30,6 +31,30 @@ TEST(Walking, TrotReachesAGoalThreeMetresAheadWithoutFalling) {
   EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
   ASSERT_TRUE(j["mean_speed_to_goal_mps"].is_number()) << j.dump();
   EXPECT_GE(j["mean_speed_to_goal_mps"].get<double>(), 0.3) << "walking speed from the first plan to the goal";
+}
+
+// Issue #5: a goal 1 m to the left, turned by 90 degrees. Reached at about 6 s of sim time (the
+// segment goal limits a sidestep to half the forward step and shrinks it while turning); 9 s
+// keeps the test short and leaves 3 s for the approach to vary.
+TEST(Walking, TrotReachesAGoalOneMetreSidewaysTurnedNinetyDegrees) {
+  const SilRun r = sil("--scenario " + scenario("flat_side_turn.yaml") + " --gait trot --no-depth --duration 9");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  std::printf("trot sideways + 90 deg: reached %d fell %d at %s s, final %s, mean to the goal %s m/s, rmse %.1f mm %.2f deg, "
+              "cycles %d replans %d fallbacks %d, solve p50 %.0f ms\n",
+              j["reached_goal"].get<bool>(), j["fell"].get<bool>(), j["sim"]["goal_reached_at_s"].dump().c_str(),
+              j["sim"]["final_base"].dump().c_str(), j["mean_speed_to_goal_mps"].dump().c_str(),
+              1000 * j["base_pos_rmse_m"].get<double>(), j["base_rot_rmse_deg"].get<double>(),
+              j["onboard"]["mpc_cycles"].get<int>(), j["replans"].get<int>(), j["fallbacks"].get<int>(),
+              j["solve_ms"]["p50"].get<double>());
+  EXPECT_FALSE(j["fell"].get<bool>()) << j["fell_reason"];
+  EXPECT_TRUE(j["reached_goal"].get<bool>()) << "final base " << j["sim"]["final_base"].dump();
+  EXPECT_LT(std::abs(j["sim"]["goal_yaw_error_deg"].get<double>()), 5.0);
+  EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.03);
+  EXPECT_LT(j["base_rot_rmse_deg"].get<double>(), 3.0);
+  const int cycles = j["onboard"]["mpc_cycles"].get<int>();
+  EXPECT_GT(cycles, 60);
+  EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
 }
 
 TEST(Walking, LockstepTrotIsDeterministic) {

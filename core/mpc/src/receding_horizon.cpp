@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace stride::mpc {
 
@@ -61,19 +63,30 @@ BaseState predictBase(const MpcPlan& plan, double t_next, const Measurement& now
 }
 
 planner::Goal segmentGoal(const BaseState& start, const UserGoal& goal, const SegmentLimits& lim, bool* clamped) {
-  planner::Goal g;
-  Vec2 d(goal.x - start.position.x(), goal.y - start.position.y());
-  const double dist = d.norm();
+  if (!(lim.max_distance > 0.0) || !(lim.lateral() > 0.0) || !(lim.max_yaw > 0.0) || !(lim.turn_share >= 0.0 && lim.turn_share < 1.0))
+    throw std::invalid_argument("segmentGoal: segment limits must be positive and turn_share in [0, 1) (max_distance " +
+                                std::to_string(lim.max_distance) + ", lateral " + std::to_string(lim.lateral()) + ", max_yaw " +
+                                std::to_string(lim.max_yaw) + ", turn_share " + std::to_string(lim.turn_share) + ")");
   bool c = false;
-  if (dist > lim.max_distance) {
-    d *= lim.max_distance / dist;
-    c = true;
-  }
   double dyaw = wrapAngle(goal.yaw - start.euler[2]);
   if (std::abs(dyaw) > lim.max_yaw) {
     dyaw = std::copysign(lim.max_yaw, dyaw);
     c = true;
   }
+  // Translation within an ellipse (forward, lateral) in the heading halfway through the turn,
+  // shrunk by the share of the segment's range of motion the turn takes.
+  Vec2 d(goal.x - start.position.x(), goal.y - start.position.y());
+  const double mid_yaw = start.euler[2] + 0.5 * dyaw;
+  const double cy = std::cos(mid_yaw), sy = std::sin(mid_yaw);
+  const double fwd = cy * d.x() + sy * d.y(), lat = -sy * d.x() + cy * d.y();
+  const double turn = dyaw / lim.max_yaw;
+  const double budget = std::sqrt(1.0 - lim.turn_share * turn * turn);
+  const double r = std::hypot(fwd / lim.max_distance, lat / lim.lateral());
+  if (r > budget) {
+    d *= budget / r;
+    c = true;
+  }
+  planner::Goal g;
   g.x = start.position.x() + d.x();
   g.y = start.position.y() + d.y();
   g.yaw = start.euler[2] + dyaw;

@@ -53,16 +53,24 @@ Measurement measurementOnPlan(const MpcPlan& plan, double t);
 struct PredictionGains {
   double position = 0.5;
   double orientation = 0.5;
-  double linear_velocity = 0.5;
-  double angular_velocity = 0.5;
+  double linear_velocity = 0.25;
+  double angular_velocity = 0.25;
 };
 planner::BaseState predictBase(const MpcPlan& plan, double t_next, const Measurement& now, const PredictionGains& alpha);
 
 // The user's SE(2) goal, clamped to what one segment can reach from `start` (the planner rejects
 // goals out of reach; far goals become a mid-motion goal on the way). clamped: set when it was.
+// The yaw step is clamped to max_yaw; the translation, in the heading halfway through the turn,
+// to the ellipse (f/max_distance)^2 + (l/max_lateral)^2 <= 1 - turn_share (yaw/max_yaw)^2: a
+// turning segment gets less of the trot's range of motion for stepping (flat_side_turn fell with
+// a full-speed sidestep plus a full-speed turn), and a straight one keeps the whole.
 struct SegmentLimits {
-  double max_distance = 0.6;  // m per segment (over the horizon)
-  double max_yaw = 0.8;       // rad per segment
+  double max_distance = 0.6;   // m per segment (over the horizon), forward or backward
+  double max_lateral = -1.0;   // m per segment sideways; < 0: lateral_fraction * max_distance
+  double lateral_fraction = 0.5;
+  double max_yaw = 0.5;        // rad per segment
+  double turn_share = 0.75;    // in [0, 1)
+  double lateral() const { return max_lateral >= 0.0 ? max_lateral : lateral_fraction * max_distance; }
 };
 struct UserGoal {
   double x = 0.0, y = 0.0, yaw = 0.0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace stride::mpc {
@@ -66,7 +67,25 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
   *report = CycleReport{};
   report->cycle = k;
   report->t_next = t_next;
-  const MpcPlan* prev = (previous && previous->covers(t_next) && previous->covers(now.t)) ? previous : nullptr;
+  // Real time: the newest state may predate the plan in force by a tick or two (the WBC thread
+  // had not run yet at this release); the plan's start stands in for it then.
+  const MpcPlan* prev = (previous && previous->covers(t_next) &&
+                         (previous->covers(now.t) || (now.t < previous->t0 && now.t >= previous->t0 - config_.measurement_slack_s)))
+                            ? previous
+                            : nullptr;
+  {
+    double feet_z = 0.0;
+    for (const Vec3& f : now.foot) feet_z += f.z() / static_cast<double>(now.foot.size());
+    const double tilt = std::max(std::abs(now.com.euler.x()), std::abs(now.com.euler.y()));
+    const double height = now.com.position.z() - feet_z;
+    if (!(tilt <= config_.max_plannable_tilt_rad) || !(height >= config_.min_plannable_com_height_m)) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "robot down: tilt %.2f rad, CoM %.3f m above the feet (limits %.2f rad, %.3f m)", tilt,
+                    height, config_.max_plannable_tilt_rad, config_.min_plannable_com_height_m);
+      report->reason = buf;
+      return nullptr;
+    }
+  }
   const auto t_init = std::chrono::steady_clock::now();
   std::unique_ptr<planner::TrajectoryProblem> problem;
   std::vector<double> x0;

@@ -131,8 +131,11 @@ void MpcRuntime::release(Nanos t_k_ns) {
       report.reason = "forced solver failure (fault injection)";
     } else {
       // Real time: the solve returns its best iterate before the plan is due; lockstep: caps only.
+      const double to_start = t_next - toSeconds(clock_->now());
       controller_->setWallTimeLimit(
-          config_.lockstep ? 0.0 : std::max(1e-3, t_next - toSeconds(clock_->now()) - config_.deadline_margin_s));
+          config_.lockstep ? 0.0
+                           : std::max(1e-3, std::min(to_start - config_.deadline_margin_s,
+                                                     config_.solve_budget_fraction * (t_next - t_k))));
       plan = controller_->cycle(k_, t_next, now, &updates, goal_(t_k), terrain_(t_k), current_.get(), &report);
     }
     MpcCycleRecord rec;

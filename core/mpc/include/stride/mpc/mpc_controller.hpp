@@ -66,6 +66,12 @@ struct MpcConfig {
 
   int first_cycle_max_iterations = 200;  // without a previous plan (start, or after it ran out): the
                                          // robot stands meanwhile, so the first plan may take longer
+  // A robot that is down is not planned for (the cold solve from such a state can run for
+  // minutes and no plan would help): roll or pitch beyond this, or the CoM this close above the
+  // mean foot height, fails the cycle at once ("robot down"), and the runtime stands / damps.
+  double max_plannable_tilt_rad = 0.8;
+  double min_plannable_com_height_m = 0.25;
+  double measurement_slack_s = 0.02;   // a measurement this much older than the plan in force still builds on it
   bool in_solver_updates = true;       // refresh the initial-state target at every iteration
   bool reuse_duals = false;            // start Ipopt from the previous accepted solve's multipliers
 };

@@ -71,6 +71,11 @@ struct MpcRuntimeConfig {
   // Real time: each solve stops (best iterate) this long before its plan's start (Ipopt checks
   // the wall time once per iteration, so the margin covers one iteration and the plan's checks).
   double deadline_margin_s = 0.012;
+  // Real time: a solve also stops after this share of the time to its plan's start. The MPC runs
+  // under SCHED_FIFO; computing through whole periods trips the kernel's RT throttling (95% of
+  // each second by default), which then stalls every RT thread, the WBC included (seen here:
+  // WBC ticks of 12-32 ms, "sched: RT throttling activated").
+  double solve_budget_fraction = 0.6;
   mpc::MpcConfig mpc;
   std::vector<ForcedSolverFailure> forced_failures;
 };

@@ -251,4 +251,10 @@ TEST(MpcController, AFailedCycleSaysWhyAndReturnsNoPlan) {
   m.com.position.z() = NAN;
   EXPECT_EQ(mpc.cycle(1, 0.0, m, nullptr, mpc::UserGoal{1.0, 0.0, 0.0}, fx.flat, nullptr, &rep), nullptr);
   EXPECT_NE(rep.reason.find("task:"), std::string::npos) << rep.reason;
+  // A robot lying on its side is not planned for.
+  m.com = start.start;
+  m.com.euler.x() = 1.2;
+  EXPECT_EQ(mpc.cycle(2, 0.0, m, nullptr, mpc::UserGoal{1.0, 0.0, 0.0}, fx.flat, nullptr, &rep), nullptr);
+  EXPECT_NE(rep.reason.find("robot down"), std::string::npos) << rep.reason;
+  EXPECT_EQ(rep.stats.iterations, 0) << "no solve was started";
 }

@@ -78,7 +78,8 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
     for (const Vec3& f : now.foot) feet_z += f.z() / static_cast<double>(now.foot.size());
     const double tilt = std::max(std::abs(now.com.euler.x()), std::abs(now.com.euler.y()));
     const double height = now.com.position.z() - feet_z;
-    if (!(tilt <= config_.max_plannable_tilt_rad) || !(height >= config_.min_plannable_com_height_m)) {
+    // (A non-finite measurement is not "down": the task check below names it.)
+    if (tilt > config_.max_plannable_tilt_rad || height < config_.min_plannable_com_height_m) {
       char buf[160];
       std::snprintf(buf, sizeof buf, "robot down: tilt %.2f rad, CoM %.3f m above the feet (limits %.2f rad, %.3f m)", tilt,
                     height, config_.max_plannable_tilt_rad, config_.min_plannable_com_height_m);

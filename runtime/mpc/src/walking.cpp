@@ -57,7 +57,10 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   cfg.gait = preset_.gait;
   cfg.limits.max_distance = preset_.max_speed_mps * preset_.gait.horizon;
   cfg.solver.max_iterations = options_.max_iterations > 0 ? options_.max_iterations : preset_.max_iterations;
-  cfg.solver.max_wall_time_s = 0.0;  // lockstep: iteration caps only (determinism)
+  // Lockstep: iteration caps decide (determinism); the wall limit is only a guard against
+  // pathological solves (after a fall some ran for 20-80 s), far above any normal one (< 1 s).
+  // Real time: the MPC runtime sets each solve's limit from its deadline.
+  cfg.solver.max_wall_time_s = 10.0;
   controller_ = std::make_unique<mpc::MpcController>(robot_, model_, params_, cfg, makeInitializer());
   MpcRuntimeConfig rc;
   rc.rate_hz = preset_.rate_hz;

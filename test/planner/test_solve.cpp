@@ -18,7 +18,7 @@ namespace {
 SolveResult solveCase(const std::string& name, const SolverOptions* o = nullptr) {
   const auto tf = test::loadCase(name);
   TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
-  SolverOptions opt = o ? *o : SolverOptions{};
+  SolverOptions opt = o ? *o : coldStartOptions();  // as stride_bench planner
   opt.max_iterations = tf.max_iterations;
   return solve(p, init::naiveGuess(p), opt);
 }

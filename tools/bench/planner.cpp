@@ -1,8 +1,8 @@
 // stride_bench planner [--case NAME] [--runs N] [--max-iter N] [--lbfgs|--exact-hessian]
 //                      [--linear-solver ldl|mumps] [--param name=value]... [--ipopt name=value]...
-//                      [--cases-dir DIR] --json
+//                      [--cases-dir DIR] [--mpc-defaults] --json
 // Solves each benchmark task from its naive guess N times (a fresh Ipopt application every
-// solve) and prints one JSON object per case: wall-time statistics, problem size, iterations,
+// solve, planner::coldStartOptions(), or SolverOptions{} as the MPC uses with --mpc-defaults) and prints one JSON object per case: wall-time statistics, problem size, iterations,
 // convergence, final cost and primal infeasibility, and physics checks at 10x the constraint rate.
 #include "bench.hpp"
 
@@ -38,7 +38,8 @@ int runPlanner(int argc, char** argv) {
   int runs = 5, max_iter = -1;
   bool json = false;
   planner::PlannerParams params;
-  planner::SolverOptions base_opt;
+  planner::SolverOptions base_opt = planner::coldStartOptions();
+  bool mpc_defaults = false;
   std::string dir = std::string(STRIDE_BENCH_CASES_DIR);
   try {
     for (int i = 0; i < argc; ++i) {
@@ -59,6 +60,7 @@ int runPlanner(int argc, char** argv) {
       else if (a == "--lbfgs") base_opt.exact_hessian = false;
       else if (a == "--exact-hessian") base_opt.exact_hessian = true;
       else if (a == "--cases-dir") dir = next();
+      else if (a == "--mpc-defaults") mpc_defaults = true;
       else if (a == "--linear-solver") base_opt.linear_solver = next();
       else if (a == "--param") {
         const auto p = kv(next());
@@ -67,6 +69,13 @@ int runPlanner(int argc, char** argv) {
       else throw std::invalid_argument("unknown option " + a);
     }
     if (runs < 1) throw std::invalid_argument("--runs must be >= 1");
+    if (mpc_defaults) {  // keep what the other flags chose
+      planner::SolverOptions d;
+      d.exact_hessian = base_opt.exact_hessian;
+      d.linear_solver = base_opt.linear_solver;
+      d.ipopt_options = base_opt.ipopt_options;
+      base_opt = d;
+    }
   } catch (const std::exception& e) {
     std::cerr << "stride_bench planner: " << e.what() << "\n";
     return 2;
@@ -135,6 +144,8 @@ int runPlanner(int argc, char** argv) {
       out["feet_with_durations_moved"] = durations_moved;
       out["hessian"] = base_opt.exact_hessian ? "exact" : "limited-memory";
       out["linear_solver"] = last.stats.linear_solver;
+      out["solver_options"] = mpc_defaults ? "SolverOptions{} (MPC)" : "coldStartOptions()";
+      out["min_refinement_steps"] = base_opt.min_refinement_steps;
       out["dt_dynamics"] = P.dt_dynamics;
       out["physics_dt"] = P.dt_dynamics / 10.0;
       out["max_linear_residual_n"] = ph.max_linear_residual;

@@ -254,6 +254,12 @@ std::string loadKktLdl() {
 
 }  // namespace
 
+SolverOptions coldStartOptions() {
+  SolverOptions o;
+  o.min_refinement_steps = 0;
+  return o;
+}
+
 SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, const SolverOptions& options,
                   InitialStateProvider* provider, const PrimalDual* duals) {
   if (static_cast<int>(x0.size()) != problem.numVariables())
@@ -296,6 +302,7 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
   opt.SetNumericValue("dual_inf_tol", options.dual_tolerance);
   opt.SetNumericValue("acceptable_constr_viol_tol", options.constraint_tolerance);
   opt.SetStringValue("jacobian_approximation", "exact");
+  opt.SetIntegerValue("min_refinement_steps", options.min_refinement_steps);
   const bool have_duals = duals && duals->z_lower.size() == x0.size() && duals->z_upper.size() == x0.size() &&
                           static_cast<int>(duals->lambda.size()) == problem.numConstraints();
   if (options.warm_start) {

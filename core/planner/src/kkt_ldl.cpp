@@ -523,17 +523,33 @@ bool blobValid(const Int* IW, Int liw, const Int* IKEEP, Int n, Int nz) {
 // clone runs anywhere.
 #define STRIDE_KKT_KERNEL __attribute__((target_clones("arch=haswell", "default")))
 
-// dst[i] -= sum_j coef[j] * src[j * ld + i], i < len, j < ncols; four columns per pass over dst.
+// dst[i] -= sum_j coef[j] * src[j * ld + i], i < len, j < ncols; eight columns per pass over dst.
 STRIDE_KKT_KERNEL void subtractColumns(double* __restrict dst, Int len, const double* __restrict src, Int ld,
                                        const double* __restrict coef, Int ncols) {
   Int j = 0;
-  for (; j + 4 <= ncols; j += 4) {
+  for (; j + 8 <= ncols; j += 8) {
+    const double c0 = coef[j], c1 = coef[j + 1], c2 = coef[j + 2], c3 = coef[j + 3];
+    const double c4 = coef[j + 4], c5 = coef[j + 5], c6 = coef[j + 6], c7 = coef[j + 7];
+    const double* a0 = src + static_cast<size_t>(j) * ld;
+    const double* a1 = a0 + ld;
+    const double* a2 = a1 + ld;
+    const double* a3 = a2 + ld;
+    const double* a4 = a3 + ld;
+    const double* a5 = a4 + ld;
+    const double* a6 = a5 + ld;
+    const double* a7 = a6 + ld;
+    for (Int i = 0; i < len; ++i)
+      dst[i] -= ((c0 * a0[i] + c1 * a1[i]) + (c2 * a2[i] + c3 * a3[i])) +
+                ((c4 * a4[i] + c5 * a5[i]) + (c6 * a6[i] + c7 * a7[i]));
+  }
+  if (j + 4 <= ncols) {
     const double c0 = coef[j], c1 = coef[j + 1], c2 = coef[j + 2], c3 = coef[j + 3];
     const double* a0 = src + static_cast<size_t>(j) * ld;
     const double* a1 = a0 + ld;
     const double* a2 = a1 + ld;
     const double* a3 = a2 + ld;
     for (Int i = 0; i < len; ++i) dst[i] -= (c0 * a0[i] + c1 * a1[i]) + (c2 * a2[i] + c3 * a3[i]);
+    j += 4;
   }
   if (j + 2 <= ncols) {
     const double c0 = coef[j], c1 = coef[j + 1];
@@ -549,10 +565,29 @@ STRIDE_KKT_KERNEL void subtractColumns(double* __restrict dst, Int len, const do
   }
 }
 
-// out[j] = sum_i src[j * ld + i] * x[i], i < len, j < ncols.
+// out[j] = sum_i src[j * ld + i] * x[i], i < len, j < ncols; four columns per pass over x.
 STRIDE_KKT_KERNEL void transposedProduct(double* __restrict out, Int len, const double* __restrict src, Int ld,
                                          const double* __restrict x, Int ncols) {
-  for (Int j = 0; j < ncols; ++j) {
+  Int j = 0;
+  for (; j + 4 <= ncols; j += 4) {
+    const double* a0 = src + static_cast<size_t>(j) * ld;
+    const double* a1 = a0 + ld;
+    const double* a2 = a1 + ld;
+    const double* a3 = a2 + ld;
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+#pragma omp simd reduction(+ : s0, s1, s2, s3)
+    for (Int i = 0; i < len; ++i) {
+      s0 += a0[i] * x[i];
+      s1 += a1[i] * x[i];
+      s2 += a2[i] * x[i];
+      s3 += a3[i] * x[i];
+    }
+    out[j] = s0;
+    out[j + 1] = s1;
+    out[j + 2] = s2;
+    out[j + 3] = s3;
+  }
+  for (; j < ncols; ++j) {
     const double* a = src + static_cast<size_t>(j) * ld;
     double sum = 0.0;
 #pragma omp simd reduction(+ : sum)
@@ -703,23 +738,26 @@ void stride_kkt_ldl_analyse(Int* N, Int* NZ, const Int* IRN, const Int* ICN, Int
   for (int k = 0; k < 20; ++k) INFO[k] = 0;
   const Int n = *N;
   const Pattern P = buildPattern(n, *NZ, IRN, ICN);
-  std::vector<Int> perm;
-  const std::vector<Int> blob = buildSymbolic(P, *NZ, IRN, ICN, structuralOrder(P), &perm);
-  double ops = 0.0;
-  {
-    const Int* first = blob.data() + blob[kOffFirst];
-    const Int* row_ptr = blob.data() + blob[kOffRowPtr];
-    for (Int s = 0; s < blob[kNumSuper]; ++s) {
-      const double m = row_ptr[s + 1] - row_ptr[s], k = first[s + 1] - first[s];
-      ops += k * m * m;  // ~ flops of its partial factorization
-    }
+  // Only sizes are needed here (the order used is made from the first values): L's column
+  // counts in a structural AMD order.
+  const std::vector<Int> perm = structuralOrder(P);
+  std::vector<Int> pinv(static_cast<size_t>(n)), parent, count;
+  for (Int k = 0; k < n; ++k) pinv[perm[k]] = k;
+  symbolic(P, perm.data(), pinv.data(), &parent, &count);
+  double lnz = 0.0, ops = 0.0;
+  for (Int c : count) {
+    lnz += c;
+    ops += static_cast<double>(c) * c;
   }
   for (Int k = 0; k < n; ++k) IKEEP[k] = perm[k];
   IKEEP[n] = 0;      // the order is structural only: remake it from the first values
   IKEEP[n + 1] = 0;  // no symbolic data in IW yet
-  // The order made from values may fill more: ask for twice the structural sizes.
-  INFO[4] = static_cast<Int>(std::min(2.0 * blob[kLxSize] + 2.0 * n, 2e9));  // reals: D, scaling and L
-  INFO[5] = static_cast<Int>(std::min(2.0 * blob[kSize] + n, 2e9));
+  // The order made from values fills more (~1.5x here) and the supernodes' blocks add explicit
+  // zeros: ask for 3x (Ipopt multiplies by its ma27_*_init_factor, 5, and grows the arrays when
+  // a factorization still asks for more).
+  const double nd = n, nzd = *NZ;
+  INFO[4] = static_cast<Int>(std::min(3.0 * (lnz + nd) + 2.0 * nd, 2e9));  // reals: D, scaling and L
+  INFO[5] = static_cast<Int>(std::min(kHeader + 10.0 * nd + 6.0 * (lnz + nd) + 4.0 * nzd, 2e9));  // the symbolic data
   *NSTEPS = std::max<Int>(n, 1);  // Ipopt sizes ma27cd's integer workspace with it (unused)
   if (OPS) *OPS = ops;
 }
@@ -808,9 +846,16 @@ void stride_kkt_ldl_solve(Int* N, double* A, Int* /*LA*/, Int* IW, Int* /*LIW*/,
     for (Int j = 0; j + 1 < k; ++j)
       if (x[j] != 0.0) subtractColumns(x + j + 1, k - j - 1, B + static_cast<size_t>(j) * m + j + 1, m, x + j, 1);
     if (mu == 0) continue;
+    const Int* R = rows + row_ptr[s] + k;
+    if (k == 1) {  // one column: straight into place
+      const double x0 = x[0];
+      const double* b0 = B + 1;
+      if (x0 != 0.0)
+        for (Int i = 0; i < mu; ++i) W[R[i]] -= b0[i] * x0;
+      continue;
+    }
     std::fill(tmp, tmp + mu, 0.0);
     subtractColumns(tmp, mu, B + k, m, x, k);
-    const Int* R = rows + row_ptr[s] + k;
     for (Int i = 0; i < mu; ++i) W[R[i]] += tmp[i];
   }
   for (Int j = 0; j < n; ++j) W[j] /= D[j];
@@ -819,6 +864,13 @@ void stride_kkt_ldl_solve(Int* N, double* A, Int* /*LA*/, Int* IW, Int* /*LIW*/,
     const double* B = Lx + lx_ptr[s];
     double* x = W + f;
     const Int* R = rows + row_ptr[s] + k;
+    if (k == 1) {  // one column: straight from place
+      const double* b0 = B + 1;
+      double dot = 0.0;
+      for (Int i = 0; i < mu; ++i) dot += b0[i] * W[R[i]];
+      x[0] -= dot;
+      continue;
+    }
     if (mu > 0) {
       for (Int i = 0; i < mu; ++i) tmp[i] = W[R[i]];
       transposedProduct(sums, mu, B + k, m, tmp, k);

@@ -60,10 +60,21 @@ struct SolverOptions {
   // Ipopt's warm_start_init_point (primal and dual start).
   bool warm_start = false;
   double warm_start_mu = 1e-4;
+  // Ipopt min_refinement_steps. Ipopt's default, 1, refines every step's solution once; with 0
+  // it refines only when the residual asks for it (the LDL^T's solves are accurate enough here):
+  // one back-solve and one residual less per step, the same iterates on the bench cases.
+  int min_refinement_steps = 1;
   // Any further Ipopt options, applied last: ("name", "value"); numeric and integer values are
   // recognised by parsing.
   std::vector<std::pair<std::string, std::string>> ipopt_options;
 };
+
+// The options for a solve from a naive guess (stride_bench planner, the planner's solve tests):
+// the defaults with min_refinement_steps = 0. The MPC keeps SolverOptions{} (its closed loop was
+// tuned on those). Tried and not taken: slack_bound_push/frac 1e-4 made trot_2.4s_step_0.2m
+// converge in 61-67 iterations whatever the KKT solver's rounding, but trot_step_up_box and it
+// then end in plans whose swing feet dip 4 cm into the ground between samples.
+SolverOptions coldStartOptions();
 
 // Asked once per Ipopt iteration (intermediate_callback) for the newest initial state. Return
 // true when *target was updated. Called on the solver's thread.

@@ -257,6 +257,7 @@ std::string loadKktLdl() {
 SolverOptions coldStartOptions() {
   SolverOptions o;
   o.min_refinement_steps = 0;
+  o.ipopt_options = {{"limited_memory_aug_solver", "extended"}};
   return o;
 }
 

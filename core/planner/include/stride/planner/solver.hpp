@@ -70,8 +70,11 @@ struct SolverOptions {
 };
 
 // The options for a solve from a naive guess (stride_bench planner, the planner's solve tests):
-// the defaults with min_refinement_steps = 0. The MPC keeps SolverOptions{} (its closed loop was
-// tuned on those). Tried and not taken: slack_bound_push/frac 1e-4 made trot_2.4s_step_0.2m
+// the defaults with min_refinement_steps = 0 and Ipopt's limited_memory_aug_solver "extended"
+// (the L-BFGS update's 2 x history columns become rows of the KKT matrix, 1021 instead of 1009
+// on trot_1.2s_flat: one factorization ~2 M instructions dearer, but no 12 extra back-solves per
+// iteration; the same iterates on 5 of the 6 bench cases). The MPC keeps SolverOptions{} (its
+// closed loop was tuned on those). Tried and not taken: slack_bound_push/frac 1e-4 made trot_2.4s_step_0.2m
 // converge in 61-67 iterations whatever the KKT solver's rounding, but trot_step_up_box and it
 // then end in plans whose swing feet dip 4 cm into the ground between samples.
 SolverOptions coldStartOptions();

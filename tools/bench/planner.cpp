@@ -40,6 +40,7 @@ int runPlanner(int argc, char** argv) {
   planner::PlannerParams params;
   planner::SolverOptions base_opt = planner::coldStartOptions();
   bool mpc_defaults = false;
+  std::vector<std::pair<std::string, std::string>> user_ipopt;  // applied after the preset's
   std::string dir = std::string(STRIDE_BENCH_CASES_DIR);
   try {
     for (int i = 0; i < argc; ++i) {
@@ -65,7 +66,7 @@ int runPlanner(int argc, char** argv) {
       else if (a == "--param") {
         const auto p = kv(next());
         tools::setPlannerParam(params, p.first, std::stod(p.second));
-      } else if (a == "--ipopt") base_opt.ipopt_options.push_back(kv(next()));
+      } else if (a == "--ipopt") user_ipopt.push_back(kv(next()));
       else throw std::invalid_argument("unknown option " + a);
     }
     if (runs < 1) throw std::invalid_argument("--runs must be >= 1");
@@ -73,9 +74,9 @@ int runPlanner(int argc, char** argv) {
       planner::SolverOptions d;
       d.exact_hessian = base_opt.exact_hessian;
       d.linear_solver = base_opt.linear_solver;
-      d.ipopt_options = base_opt.ipopt_options;
       base_opt = d;
     }
+    base_opt.ipopt_options.insert(base_opt.ipopt_options.end(), user_ipopt.begin(), user_ipopt.end());
   } catch (const std::exception& e) {
     std::cerr << "stride_bench planner: " << e.what() << "\n";
     return 2;
@@ -146,6 +147,9 @@ int runPlanner(int argc, char** argv) {
       out["linear_solver"] = last.stats.linear_solver;
       out["solver_options"] = mpc_defaults ? "SolverOptions{} (MPC)" : "coldStartOptions()";
       out["min_refinement_steps"] = base_opt.min_refinement_steps;
+      nlohmann::json ipopt_opts = nlohmann::json::object();
+      for (const auto& [k, v] : base_opt.ipopt_options) ipopt_opts[k] = v;
+      out["ipopt_options"] = ipopt_opts;
       out["dt_dynamics"] = P.dt_dynamics;
       out["physics_dt"] = P.dt_dynamics / 10.0;
       out["max_linear_residual_n"] = ph.max_linear_residual;

@@ -14,13 +14,13 @@
 // The signs of D give the inertia Ipopt asks for. An indefinite H (exact Hessian) shows as a
 // primal row with a negative pivot, i.e. wrong inertia, which Ipopt corrects by increasing delta_w.
 //
-// The factorization is supernodal and multifrontal (see buildSymbolic): ~70-90 % of the flops are
-// in a few large fronts, done by dense kernels; the pivots are those of the scalar elimination in
+// The factorization is supernodal and right-looking (see buildSymbolic): ~70-90 % of the flops are
+// in a few large supernodes, done by dense kernels; the pivots are those of the scalar elimination in
 // the same order, so the inertia count is unchanged.
 // State between calls lives only in the arrays Ipopt owns (the MA27 contract):
 //   IKEEP (3n): [0, n) elimination order, [n] kOrderFromValues when that order was made from values,
 //     [n + 1] the token of the symbolic data in IW.
-//   IW: the symbolic data (header, order, supernodes, their rows, the extend-add and triplet maps).
+//   IW: the symbolic data (header, order, supernodes, their rows, the fan-out and triplet maps).
 //   A:  [0, n) D, [n, 2n) the symmetric scaling (both in elimination order), then L's blocks.
 
 #include <stride/planner/kkt_ldl.hpp>
@@ -290,18 +290,14 @@ std::vector<Int> postorder(const std::vector<Int>& parent, const std::vector<Int
 // The supernodal factorization's symbolic data, as one block of ints (it lives in Ipopt's IW
 // between factorizations). A supernode is a run of columns f..f+k-1 whose columns of L share one
 // row structure R (m rows, the k columns first); its part of L is a dense m x k column-major
-// block in A. Numeric work is multifrontal: a supernode's front is its block plus an (m-k)^2
-// update matrix that receives its children's updates (extend-add through `rel`, each child
-// row's position in the parent's R) and passes its own on to its parent through a stack.
+// block in A. Numeric work is right-looking: once a supernode is factored, its update
+// -L21 D L21^T goes column by column into the blocks of the supernodes owning those rows (the
+// fan-out runs and `rel`, built below).
 enum Slot : Int {
   kSize, kToken, kN, kNz, kNumSuper, kNumUniq, kLxSize, kMaxFront, kMaxUpdate,
   kOffPerm, kOffFirst, kOffRowPtr, kOffLxPtr, kOffRunPtr, kOffRuns, kOffRows, kOffRel,
   kOffTripUniq, kOffUniqPos, kOffUniqRow, kOffUniqCol, kOffUniqPtr, kHeader
 };
-
-// Update matrices are kept packed: the lower triangle column by column.
-inline int64_t packedSize(int64_t m) { return m * (m + 1) / 2; }
-inline int64_t packedColumn(int64_t m, int64_t j) { return j * m - j * (j - 1) / 2; }
 
 Int blobToken(Int n, Int nz, Int size) {
   const uint32_t h = 0x9e3779b9u ^ (static_cast<uint32_t>(n) * 2654435761u) ^ (static_cast<uint32_t>(nz) * 40503u) ^
@@ -437,7 +433,7 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
     const int64_t m = row_ptr[s + 1] - row_ptr[s], k = first[s + 1] - first[s];
     lx_ptr[s + 1] = static_cast<Int>(lx_ptr[s] + m * k);
     max_front = std::max<Int>(max_front, static_cast<Int>(m));
-    max_update = std::max<Int>(max_update, static_cast<Int>(packedSize(m - k)));
+    max_update = std::max<Int>(max_update, static_cast<Int>(m - k));
   }
   // Where each triplet's value goes in the blocks; duplicates share one unique entry.
   std::vector<Int> trip_uniq(static_cast<size_t>(nz), -1), uniq_pos, uniq_row, uniq_col;
@@ -681,14 +677,36 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
       }
     }
     if (mu == 0) continue;
-    // U = -L21 D L21^T (packed lower), then added into the blocks it belongs to.
-    double* U = update.get();
-    for (Int cc = 0; cc < mu; ++cc) {
-      for (Int j = 0; j < k; ++j) coef[j] = B[static_cast<size_t>(j) * m + k + cc] * D[f + j];
-      double* uc = U + packedColumn(mu, cc);
-      std::fill(uc, uc + (mu - cc), 0.0);
-      subtractColumns(uc, mu - cc, B + k + cc, m, coef.get(), k);
+    if (k <= 2) {  // one or two columns: their update goes straight into place
+      const double* l0 = B + k;
+      const double* l1 = k == 2 ? B + m + k : l0;
+      const double d0 = D[f], d1 = k == 2 ? D[f + 1] : 0.0;
+      for (Int r = run_ptr[s]; r < run_ptr[s + 1]; ++r) {
+        const Int t = runs[4 * r], b = runs[4 * r + 1], e = runs[4 * r + 2];
+        const Int* rr = rel + runs[4 * r + 3];
+        const Int mt = row_ptr[t + 1] - row_ptr[t], ft = first[t];
+        double* Bt = Lx + lx_ptr[t];
+        const bool run_of_rows = rr[mu - 1 - b] - rr[0] == mu - 1 - b;
+        for (Int jj = b; jj < e; ++jj) {
+          double* dst = Bt + static_cast<size_t>(R[k + jj] - ft) * mt;
+          const Int* rj = rr + (jj - b);
+          const Int len = mu - jj;
+          const double c0 = l0[jj] * d0, c1 = l1[jj] * d1;
+          const double* a0 = l0 + jj;
+          const double* a1 = l1 + jj;
+          if (run_of_rows) {
+            double* d = dst + rj[0];
+            for (Int i = 0; i < len; ++i) d[i] -= c0 * a0[i] + c1 * a1[i];
+          } else {
+            for (Int i = 0; i < len; ++i) dst[rj[i]] -= c0 * a0[i] + c1 * a1[i];
+          }
+        }
+      }
+      continue;
     }
+    // The update -L21 D L21^T, column by column: straight into the target block where the
+    // column's rows are a run of the target's rows, else through one column of scratch.
+    double* col = update.get();
     for (Int r = run_ptr[s]; r < run_ptr[s + 1]; ++r) {
       const Int t = runs[4 * r], b = runs[4 * r + 1], e = runs[4 * r + 2];
       const Int* rr = rel + runs[4 * r + 3];  // rr[i - b]: position of R[k + i] in R_t
@@ -696,15 +714,16 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
       double* Bt = Lx + lx_ptr[t];
       const bool run_of_rows = rr[mu - 1 - b] - rr[0] == mu - 1 - b;
       for (Int jj = b; jj < e; ++jj) {
+        for (Int j = 0; j < k; ++j) coef[j] = B[static_cast<size_t>(j) * m + k + jj] * D[f + j];
         double* dst = Bt + static_cast<size_t>(R[k + jj] - ft) * mt;
-        const double* uc = U + packedColumn(mu, jj);  // uc[ii - jj], ii >= jj
         const Int* rj = rr + (jj - b);
         const Int len = mu - jj;
         if (run_of_rows) {
-          double* d0 = dst + rj[0];
-          for (Int i = 0; i < len; ++i) d0[i] += uc[i];
+          subtractColumns(dst + rj[0], len, B + k + jj, m, coef.get(), k);
         } else {
-          for (Int i = 0; i < len; ++i) dst[rj[i]] += uc[i];
+          std::fill(col, col + len, 0.0);
+          subtractColumns(col, len, B + k + jj, m, coef.get(), k);
+          for (Int i = 0; i < len; ++i) dst[rj[i]] += col[i];
         }
       }
     }

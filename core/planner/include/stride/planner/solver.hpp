@@ -8,6 +8,11 @@
 // independent of the machine's load): MUMPS 104.8 M instructions per iteration (one
 // factorization ~61 M: 8 Mflops with delayed pivots and 80 k factor entries; ~13 back-solves of
 // ~2.9 M each), ldl 36.4 M (factorization ~20 M, 44 k entries, 4.1 Mflops; back-solves ~0.7 M).
+// Session 3 (supernodal right-looking LDL^T with AVX2/FMA kernels, see kkt_ldl.cpp; same run,
+// callgrind instructions inside OptimizeTNLP, 24 iterations either way): SolverOptions{}
+// 870 M -> ~460 M per solve (factorization 21.0 -> 7.2 M, back-solve 0.63 -> 0.39 M);
+// coldStartOptions() ~360 M (15 M per iteration: 25 factorizations of ~9 M with the 12 L-BFGS
+// rows, 50 back-solves, ~100 M in Ipopt itself and ~37 M in our evaluations).
 // Earlier levers, measured with MUMPS:
 //  - OpenBLAS cut MUMPS's instructions by 37 %; with ldl it changes nothing measurable.
 //  - Exact Hessian (exact_hessian, tested against finite differences): the Lagrangian is strongly

@@ -482,11 +482,22 @@ int main(int argc, char** argv) {
       if (!(xml << sim.model().xml())) throw std::runtime_error("cannot write --save-xml " + args.save_xml);
     }
 
+    // Real time: LCM's receive thread (started by the first subscribe) inherits the stepping
+    // priority; at the default policy it waited behind other work and commands arrived late.
+    int old_policy = 0;
+    sched_param old_param{};
+    bool raised = false;
+    if (args.mode == "realtime" && args.rt_priority > 0 && pthread_getschedparam(pthread_self(), &old_policy, &old_param) == 0) {
+      sched_param sp{};
+      sp.sched_priority = args.rt_priority;
+      raised = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+    }
     lcm::LCM lcm(args.lcm_url);
     if (!lcm.good()) throw std::runtime_error("LCM could not start on '" + args.lcm_url + "'");
     CommandInbox inbox;
     inbox.sim = &sim;
     lcm.subscribe(stride_lcm::channels::kCommand, &CommandInbox::onCommand, &inbox);
+    if (raised) pthread_setschedparam(pthread_self(), old_policy, &old_param);
 
     TrajectoryWriter trajectory(args.trajectory_out);
     std::unique_ptr<stride::sim::Renderer> renderer;

@@ -212,6 +212,8 @@ terrain::TerrainPtr WalkingStack::terrainFor(double t) {
 void WalkingStack::start() {
 #ifdef STRIDE_HAVE_PERCEPTION
   if (perception_) {
+    // Real time: LCM's receive thread for depth one step above the perception thread.
+    ScopedRealtimePriority rx(options_.lockstep ? 0 : options_.perception_rt_priority + 1);
     perception_->start();
     perception_task_->start();
   }

@@ -17,6 +17,7 @@
 #include <cstring>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <thread>
 
 namespace stride::runtime {
@@ -60,7 +61,13 @@ std::string runOnboard(const OnboardConfig& config) {
   FrameCheckOptions checks;
   // Lockstep: seq n + 1 after n, unless the scenario drops states on purpose (then gaps are normal).
   checks.strict_sequence = config.lockstep && config.scenario.faults.state_drop == 0.0;
-  LcmHal hal(config.lcm_url, checks, clock.get());
+  // Real time: LCM's receive thread for the state stream one step below the WBC.
+  std::optional<LcmHal> hal_storage;
+  {
+    ScopedRealtimePriority rx(config.lockstep ? 0 : config.loop.rt_priority - 1);
+    hal_storage.emplace(config.lcm_url, checks, clock.get());
+  }
+  LcmHal& hal = *hal_storage;
 
   wbc::WholeBodyController controller(description, wbc::ControllerModel::build(description), config.gains,
                                       toSeconds(config.loop.period));

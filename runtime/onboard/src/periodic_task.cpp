@@ -30,6 +30,23 @@ RealtimeResult applyQuietly(int priority, int cpu) {
 
 }  // namespace
 
+ScopedRealtimePriority::ScopedRealtimePriority(int priority) {
+  if (priority <= 0) return;
+  sched_param old{};
+  if (pthread_getschedparam(pthread_self(), &old_policy_, &old) != 0) return;
+  old_priority_ = old.sched_priority;
+  sched_param sp{};
+  sp.sched_priority = priority;
+  applied_ = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+}
+
+ScopedRealtimePriority::~ScopedRealtimePriority() {
+  if (!applied_) return;
+  sched_param sp{};
+  sp.sched_priority = old_priority_;
+  pthread_setschedparam(pthread_self(), old_policy_, &sp);
+}
+
 RealtimeResult applyRealtimeScheduling(const char* thread_name, int priority, int cpu) {
   const RealtimeResult r = applyQuietly(priority, cpu);
   if (priority > 0 && !r.priority)

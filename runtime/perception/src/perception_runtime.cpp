@@ -40,7 +40,8 @@ void PerceptionRuntime::start() {
   started_ = true;
   lcm_->subscribe(stride_lcm::channels::kDepthFront, &PerceptionRuntime::onDepthRaw, this);
   lcm_->subscribe(stride_lcm::channels::kDepthRear, &PerceptionRuntime::onDepthRaw, this);
-  if (config_.lockstep) lcm_->subscribe(stride_lcm::channels::kState, &PerceptionRuntime::onStateRaw, this);
+  // Lockstep: the watermark; real time: the robot side's clock offset.
+  if (config_.lockstep || config_.now_s) lcm_->subscribe(stride_lcm::channels::kState, &PerceptionRuntime::onStateRaw, this);
   lcm_thread_ = std::thread([this] { lcmLoop(); });
 }
 

@@ -80,4 +80,23 @@ RealtimeResult applyRealtimeScheduling(const char* thread_name, int priority, in
 // Same, silent; returns whether the priority was applied.
 bool applyRealtimeScheduling(int priority, int cpu);
 
+// The calling thread runs at SCHED_FIFO `priority` for this object's life (0, or not permitted:
+// nothing changes), then gets its policy back. Threads created meanwhile inherit it (glibc's
+// default PTHREAD_INHERIT_SCHED): that is how LCM's internal receive thread, started by the first
+// subscribe, gets a real-time priority. Without one it waited behind everything else, states
+// reached the WBC late and commands the simulator late (stale ticks, watchdog damping).
+class ScopedRealtimePriority {
+ public:
+  explicit ScopedRealtimePriority(int priority);
+  ~ScopedRealtimePriority();
+  ScopedRealtimePriority(const ScopedRealtimePriority&) = delete;
+  ScopedRealtimePriority& operator=(const ScopedRealtimePriority&) = delete;
+  bool applied() const { return applied_; }
+
+ private:
+  bool applied_ = false;
+  int old_policy_ = 0;
+  int old_priority_ = 0;
+};
+
 }  // namespace stride::runtime

@@ -3,7 +3,8 @@
 # driver would be) and stride_onboard --gait trot
 # on the steady clock (SCHED_FIFO, WBC pinned to one CPU, MPC to the other), lcm-logger recording
 # everything, then stride_audit of the log. --hog adds a busy loop on the MPC's CPU (the core the
-# WBC is not on). All LCM stays in a private network namespace.
+# WBC is not on). All LCM stays in a private network namespace. The robot trots the 3 m of
+# flat_goal_3m and then keeps trotting in place (--no-stop-at-goal), so the MPC works all 60 s.
 #
 #   tools/audit/realtime_trot.sh [--hog] [--duration S] [--out DIR] [--build DIR] [--scenario FILE] [--no-pin-mpc]
 #                                [--onboard-args "ARGS"]   (e.g. "--solver-csv /tmp/s.csv")
@@ -56,7 +57,7 @@ exec unshare -n bash -c '
   fi
   sleep 0.5
   "$build/bin/stride_onboard" --scenario "$scenario" --gait trot --mode realtime --duration 0 \
-      --stream-end-timeout-s 0.5 --lcm-url "$url" --wbc-cpu "$wbc_cpu" "${mpc_pin[@]}" $onboard_args \
+      --stream-end-timeout-s 0.5 --lcm-url "$url" --wbc-cpu "$wbc_cpu" "${mpc_pin[@]}" --no-stop-at-goal $onboard_args \
       > "$out/onboard.out" 2> "$out/onboard.err" & onboard=$!
   sleep 0.5
   "$build/bin/stride_sim" --scenario "$scenario" --mode realtime --duration "$duration" --lcm-url "$url" \

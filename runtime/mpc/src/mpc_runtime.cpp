@@ -119,6 +119,26 @@ void MpcRuntime::release(Nanos t_k_ns) {
   std::shared_ptr<const mpc::MpcPlan> plan;
   wbc::WbcState s;
   const bool have_state = (!config_.lockstep || history_->waitFor(t_k)) && history_->at(t_k, &s);
+  if (have_state && config_.stop_at_goal) {
+    const mpc::Measurement m = mpc::measure(s, robot_, controller_->model());
+    const mpc::UserGoal g = goal_(t_k);
+    auto near = [&](const Eigen::Vector3d& p, double yaw, double dist, double angle) {
+      return std::hypot(g.x - p.x(), g.y - p.y()) <= dist && std::abs(std::remainder(g.yaw - yaw, 2.0 * M_PI)) <= angle;
+    };
+    if (at_goal_) {
+      at_goal_ = near(m.com.position, m.com.euler.z(), config_.resume_distance_m, config_.resume_angle_rad);
+    } else if (current_ && current_->covers(t_k)) {
+      const planner::PlanSample end = current_->sample(current_->endTime());
+      at_goal_ = near(end.base_position, end.base_euler.z(), config_.arrive_tolerance_m, config_.arrive_tolerance_rad) &&
+                 near(m.com.position, m.com.euler.z(), config_.resume_distance_m, config_.resume_angle_rad);
+      if (at_goal_) ++arrivals_;
+    }
+    if (at_goal_) {
+      ++at_goal_cycles_;
+      markDone(t_k + period());
+      return;
+    }
+  }
   if (have_state) {
     const mpc::Measurement now = mpc::measure(s, robot_, controller_->model());
     Updates updates(this, t_k);
@@ -174,6 +194,8 @@ void MpcRuntime::markDone(double t_next) {
 MpcCounters MpcRuntime::counters(double end_time) const {
   MpcCounters c;
   c.pending_waits = pending_waits_;
+  c.at_goal_cycles = at_goal_cycles_;
+  c.arrivals = arrivals_;
   for (const MpcCycleRecord& r : records_) {
     if (r.t_next > end_time + 1e-9) continue;
     ++c.cycles;

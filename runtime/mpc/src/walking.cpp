@@ -67,6 +67,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   rc.start_s = options_.start_s;
   rc.lockstep = options_.lockstep;
   rc.cold_start_lead_s = options_.lockstep ? 0.0 : options_.cold_start_lead_s;
+  rc.stop_at_goal = options_.stop_at_goal;
   rc.mpc = cfg;
   for (const auto& f : options_.scenario.faults.solver_failures) rc.forced_failures.push_back({f.start_s, f.cycles});
   runtime_ = std::make_unique<MpcRuntime>(
@@ -312,6 +313,8 @@ nlohmann::json WalkingStack::summary() const {
   j["mpc_forced_failures"] = c.forced_failures;
   j["mpc_cold_starts"] = c.cold_starts;
   j["mpc_pending_waits"] = c.pending_waits;
+  j["mpc_at_goal_cycles"] = c.at_goal_cycles;
+  j["goal_arrivals"] = c.arrivals;
   j["solve_ms"] = percentiles(c.solve_ms);
   j["iterations"] = percentiles(c.iterations);
   j["hold_events"] = reference_->holdEvents();

@@ -40,6 +40,7 @@ const char* kUsage =
     "Real time (--mode realtime; the same threads as lockstep, only the clock differs):\n"
     "  --wbc-cpu N, --mpc-cpu N     pin the WBC / MPC thread to a CPU (default: not pinned)\n"
     "  --no-rt                      do not ask for SCHED_FIFO (default: WBC 80 > MPC 60 > perception 40)\n"
+    "  --no-stop-at-goal            keep trotting in place at the goal (default: stop there and stand)\n"
     "  --delay-compensation auto|off|MS  actuation delay the WBC predicts its state through (default auto:\n"
     "                               estimated from the applied torques the robot side reports; MS: fixed)\n"
     "  --no-mlock                   do not lock memory (default: mlockall where permitted)\n"
@@ -72,6 +73,7 @@ int main(int argc, char** argv) {
   double dropout_from = -1.0, dropout_for = 0.0;
   int mpc_cpu = -1;
   bool realtime_priorities = true;
+  bool stop_at_goal = true;
   for (int i = 1; i < argc; ++i) {
     const std::string opt = argv[i];
     auto value = [&]() -> std::string {
@@ -123,6 +125,7 @@ int main(int argc, char** argv) {
         cfg.loop.fixed_delay_ticks = static_cast<int>(std::lround(number(opt, v, 0, 80) / 2.5));
       }
     }
+    else if (opt == "--no-stop-at-goal") stop_at_goal = false;
     else if (opt == "--no-rt") realtime_priorities = false;
     else if (opt == "--no-mlock") cfg.lock_memory = false;
     else usageError("unknown option '" + opt + "'");
@@ -149,6 +152,7 @@ int main(int argc, char** argv) {
         o.rate_hz = mpc_hz;
         o.max_iterations = max_iter;
         o.tracking_csv = tracking_csv;
+        o.stop_at_goal = stop_at_goal;
         o.solver_csv = solver_csv;
         o.mpc_cpu = mpc_cpu;
         if (!realtime_priorities) o.mpc_rt_priority = o.perception_rt_priority = 0;

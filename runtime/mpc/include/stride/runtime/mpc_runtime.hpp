@@ -78,6 +78,12 @@ struct MpcRuntimeConfig {
   double solve_budget_fraction = 0.6;
   mpc::MpcConfig mpc;
   std::vector<ForcedSolverFailure> forced_failures;
+  // At the goal the robot stops: once the plan in force ends within the arrival tolerance and the
+  // robot is near it, cycles stop replanning (the plan ends in stance and the WBC holds); they
+  // resume, from rest, when the goal is farther than the resume distance from the robot.
+  bool stop_at_goal = true;
+  double arrive_tolerance_m = 0.05, arrive_tolerance_rad = 0.1;
+  double resume_distance_m = 0.15, resume_angle_rad = 0.3;
 };
 
 struct MpcCycleRecord {
@@ -91,6 +97,8 @@ struct MpcCounters {
   int64_t cycles = 0, accepted = 0, failed = 0, late = 0, fallbacks = 0, goal_clamped = 0, forced_failures = 0;
   int64_t cold_starts = 0;      // cycles planned from rest (no plan in force)
   int64_t pending_waits = 0;    // releases skipped while a cold-start plan had not begun yet
+  int64_t at_goal_cycles = 0;   // releases without replanning: standing at the goal
+  int64_t arrivals = 0;         // times the robot stopped at a goal
   std::vector<double> solve_ms;   // per cycle, Ipopt wall time
   std::vector<int> iterations;    // per cycle
 };
@@ -131,7 +139,8 @@ class MpcRuntime {
   CycleFn on_cycle_;
   std::shared_ptr<const mpc::MpcPlan> current_;  // the newest accepted plan (MPC thread)
   std::vector<MpcCycleRecord> records_;
-  int64_t pending_waits_ = 0;
+  int64_t pending_waits_ = 0, at_goal_cycles_ = 0, arrivals_ = 0;
+  bool at_goal_ = false;
   int64_t k_ = 0;
   std::mutex done_mutex_;
   std::condition_variable done_cv_;

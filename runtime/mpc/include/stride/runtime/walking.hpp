@@ -49,6 +49,7 @@ struct WalkingOptions {
   double rate_hz = 0.0;          // <= 0: the gait preset's
   int max_iterations = 0;        // <= 0: the preset's
   double cold_start_lead_s = 1.2;  // real time: a plan from rest starts this long after its release
+  bool stop_at_goal = true;        // false: keep trotting in place at the goal (MpcRuntimeConfig)
   std::string tracking_csv;      // planned vs executed log, written at stop() when set
   std::string solver_csv;        // cost and inf_pr per iteration per cycle, written at stop() when set
   std::string lmtr_model;        // gait lmtr: model file; empty: defaultLmtrModelPath()

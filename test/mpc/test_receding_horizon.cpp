@@ -107,6 +107,9 @@ TEST(RecedingHorizon, SegmentGoalLimitsSidestepsAndTurnsInTheBodyFrame) {
   g = mpc::segmentGoal(start, mpc::UserGoal{0.0, 1.0, 0.0}, lim, &clamped);
   EXPECT_NEAR(g.y, lim.lateral(), 1e-12);
   EXPECT_NEAR(lim.lateral(), 0.21, 1e-12);
+  // Backward: half the forward step by default.
+  g = mpc::segmentGoal(start, mpc::UserGoal{-3.0, 0.0, 0.0}, lim, &clamped);
+  EXPECT_NEAR(g.x, -lim.backward_fraction * 0.42, 1e-12);
   // The same sidestep in a robot that faces +y is forward motion.
   start.euler[2] = M_PI / 2;
   g = mpc::segmentGoal(start, mpc::UserGoal{0.0, 1.0, M_PI / 2}, lim, &clamped);

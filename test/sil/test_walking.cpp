@@ -25,8 +25,9 @@ TEST(Walking, TrotReachesAGoalThreeMetresAheadWithoutFalling) {
   EXPECT_GT(j["distance_m"].get<double>(), 2.8);
   EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.03);
   EXPECT_LT(j["base_rot_rmse_deg"].get<double>(), 3.0);
+  // Planning cycles only: at the goal the MPC stops replanning (about 8 s of walking at 10 Hz).
   const int cycles = j["onboard"]["mpc_cycles"].get<int>();
-  EXPECT_GT(cycles, 100);
+  EXPECT_GT(cycles, 60);
   EXPECT_EQ(j["replans"].get<int>() + j["fallbacks"].get<int>(), cycles);
   EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
   ASSERT_TRUE(j["mean_speed_to_goal_mps"].is_number()) << j.dump();
@@ -52,8 +53,10 @@ TEST(Walking, TrotReachesAGoalOneMetreSidewaysTurnedNinetyDegrees) {
   EXPECT_LT(std::abs(j["sim"]["goal_yaw_error_deg"].get<double>()), 5.0);
   EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.03);
   EXPECT_LT(j["base_rot_rmse_deg"].get<double>(), 3.0);
+  // Planning cycles only (the MPC stops replanning at the goal): about 5 s of walking.
   const int cycles = j["onboard"]["mpc_cycles"].get<int>();
-  EXPECT_GT(cycles, 60);
+  EXPECT_GT(cycles, 35);
+  EXPECT_EQ(j["replans"].get<int>() + j["fallbacks"].get<int>(), cycles);
   EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
 }
 

@@ -63,10 +63,12 @@ BaseState predictBase(const MpcPlan& plan, double t_next, const Measurement& now
 }
 
 planner::Goal segmentGoal(const BaseState& start, const UserGoal& goal, const SegmentLimits& lim, bool* clamped) {
-  if (!(lim.max_distance > 0.0) || !(lim.lateral() > 0.0) || !(lim.max_yaw > 0.0) || !(lim.turn_share >= 0.0 && lim.turn_share < 1.0))
+  if (!(lim.max_distance > 0.0) || !(lim.lateral() > 0.0) || !(lim.backward_fraction > 0.0) || !(lim.max_yaw > 0.0) ||
+      !(lim.turn_share >= 0.0 && lim.turn_share < 1.0))
     throw std::invalid_argument("segmentGoal: segment limits must be positive and turn_share in [0, 1) (max_distance " +
                                 std::to_string(lim.max_distance) + ", lateral " + std::to_string(lim.lateral()) + ", max_yaw " +
-                                std::to_string(lim.max_yaw) + ", turn_share " + std::to_string(lim.turn_share) + ")");
+                                std::to_string(lim.max_yaw) + ", turn_share " + std::to_string(lim.turn_share) +
+                                ", backward_fraction " + std::to_string(lim.backward_fraction) + ")");
   bool c = false;
   double dyaw = wrapAngle(goal.yaw - start.euler[2]);
   if (std::abs(dyaw) > lim.max_yaw) {
@@ -81,7 +83,7 @@ planner::Goal segmentGoal(const BaseState& start, const UserGoal& goal, const Se
   const double fwd = cy * d.x() + sy * d.y(), lat = -sy * d.x() + cy * d.y();
   const double turn = dyaw / lim.max_yaw;
   const double budget = std::sqrt(1.0 - lim.turn_share * turn * turn);
-  const double r = std::hypot(fwd / lim.max_distance, lat / lim.lateral());
+  const double r = std::hypot(fwd / (fwd >= 0.0 ? lim.max_distance : lim.backward_fraction * lim.max_distance), lat / lim.lateral());
   if (r > budget) {
     d *= budget / r;
     c = true;

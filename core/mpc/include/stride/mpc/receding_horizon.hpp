@@ -50,6 +50,10 @@ Measurement measure(const wbc::WbcState& state, const robot::RobotDescription& r
 Measurement measurementOnPlan(const MpcPlan& plan, double t);
 
 // eq. (3)-(4): chi_hat(t_next) = chi*(t_next) + alpha (chi(t) - chi*(t)), per base component.
+// Velocities 0.25 (0.5 before). In lockstep the last in-solver refresh comes after Ipopt's last
+// step, so the returned plan misses the newest target by what the prediction moved in that 5 ms;
+// with 0.5, 2-6 of 135 flat_goal_3m cycles were rejected for initial_base at 1.0-1.5 x its 2 cm
+// limit (velocity errors jumping at touchdowns, presumably), with 0.25 none.
 struct PredictionGains {
   double position = 0.5;
   double orientation = 0.5;
@@ -61,13 +65,16 @@ planner::BaseState predictBase(const MpcPlan& plan, double t_next, const Measure
 // The user's SE(2) goal, clamped to what one segment can reach from `start` (the planner rejects
 // goals out of reach; far goals become a mid-motion goal on the way). clamped: set when it was.
 // The yaw step is clamped to max_yaw; the translation, in the heading halfway through the turn,
-// to the ellipse (f/max_distance)^2 + (l/max_lateral)^2 <= 1 - turn_share (yaw/max_yaw)^2: a
-// turning segment gets less of the trot's range of motion for stepping (flat_side_turn fell with
-// a full-speed sidestep plus a full-speed turn), and a straight one keeps the whole.
+// to the ellipse (f/F)^2 + (l/max_lateral)^2 <= 1 - turn_share (yaw/max_yaw)^2 with F =
+// max_distance forward, backward_fraction max_distance backward: a turning segment gets less of
+// the trot's range of motion for stepping (flat_side_turn fell with a full-speed sidestep plus a
+// full-speed turn), and a straight one keeps the whole. Backward is limited since a long run
+// fell after a plan walked backward at 0.9 m/s towards a goal within the (then symmetric) limit.
 struct SegmentLimits {
-  double max_distance = 0.6;   // m per segment (over the horizon), forward or backward
+  double max_distance = 0.6;   // m per segment (over the horizon), forward
   double max_lateral = -1.0;   // m per segment sideways; < 0: lateral_fraction * max_distance
   double lateral_fraction = 0.5;
+  double backward_fraction = 0.5;  // backward limit: this fraction of max_distance
   double max_yaw = 0.5;        // rad per segment
   double turn_share = 0.75;    // in [0, 1)
   double lateral() const { return max_lateral >= 0.0 ? max_lateral : lateral_fraction * max_distance; }

@@ -16,3 +16,5 @@ endif()
 # The trot under faults (issue #8's fault matrix, MPC cases): three runs of 10 s sim time.
 stride_add_gtest(test_trot_faults LABEL sil SOURCES test_trot_faults.cpp LIBS nlohmann_json::nlohmann_json TIMEOUT 600)
 add_dependencies(test_trot_faults stride_sil stride_sim stride_onboard)
+stride_add_gtest(test_walk_gait LABEL sil SOURCES test_walk_gait.cpp LIBS nlohmann_json::nlohmann_json TIMEOUT 600)
+add_dependencies(test_walk_gait stride_sil stride_sim stride_onboard)

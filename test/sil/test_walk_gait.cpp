@@ -1,0 +1,32 @@
+// Issue #5's walk: one foot at a time, 3 s horizon (the paper's walk), replanned at 10 Hz, to a
+// goal 3 m ahead; the robot stops there. About 40 s of wall time (the walk's solves take ~150 ms).
+#include "sil_run.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+TEST(WalkGait, WalkReachesAGoalThreeMetresAheadAndStopsThere) {
+  const SilRun r = sil("--scenario " + scenario("flat_walk_3m.yaml") + " --no-depth");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  const auto& o = j["onboard"];
+  std::printf("walk 3 m: reached %d at %s s, fell %d, final %s, rmse %.1f mm %.2f deg, cycles %d replans %d fallbacks %d, "
+              "solve p50 %.0f ms, joints over the last second %.3f rad/s\n",
+              j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
+              j["sim"]["final_base"].dump().c_str(), 1000 * j.value("base_pos_rmse_m", 0.0), j.value("base_rot_rmse_deg", 0.0),
+              o.value("mpc_cycles", 0), j.value("replans", 0), j.value("fallbacks", 0), j["solve_ms"].value("p50", 0.0),
+              j.value("max_joint_speed_last_s", 0.0));
+  EXPECT_EQ(j.value("gait", ""), "walk");
+  EXPECT_DOUBLE_EQ(o.value("horizon_s", 0.0), 3.0);
+  EXPECT_FALSE(j.value("fell", true)) << j.value("fell_reason", "");
+  EXPECT_TRUE(j.value("reached_goal", false)) << "final base " << j["sim"]["final_base"].dump();
+  EXPECT_LT(j.value("base_pos_rmse_m", 1.0), 0.03);
+  const int cycles = o.value("mpc_cycles", 0);
+  EXPECT_GT(cycles, 200) << "about 27 s of walking at 10 Hz";
+  EXPECT_LE(j.value("fallbacks", 999), cycles / 50) << "under 2% of the cycles fall back";
+  // Stopped at the goal: no replanning there, the joints at rest.
+  EXPECT_GE(o.value("goal_arrivals", 0), 1);
+  EXPECT_GT(o.value("mpc_at_goal_cycles", 0), 0);
+  EXPECT_LT(j.value("max_joint_speed_last_s", 99.0), 0.5);
+}

@@ -60,6 +60,30 @@ TEST(Walking, TrotReachesAGoalOneMetreSidewaysTurnedNinetyDegrees) {
   EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
 }
 
+// Issue #5's endurance run: 330 s of trot on flat ground, the goal moved every 20 s (16 goals
+// ahead, sideways, turned by up to 180 degrees). About 2 minutes of wall time here (lockstep
+// real-time factor ~3: the MPC rests at each goal).
+TEST(Walking, TrotFiveAndAHalfMinutesOfMovingGoalsWithoutFalling) {
+  const SilRun r = sil("--scenario " + scenario("flat_long_5min.yaml") + " --gait trot --no-depth --max-wall-s 850");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  const int cycles = j["onboard"]["mpc_cycles"].get<int>();
+  std::printf("trot 5.5 min: fell %d, goals reached %d, final %s, rmse %.2f mm %.3f deg, cycles %d replans %d fallbacks %d, "
+              "solve p50 %.0f p99 %.0f ms, rtf %.2f, digest %s\n",
+              j["fell"].get<bool>(), j["onboard"]["goal_arrivals"].get<int>(), j["sim"]["final_base"].dump().c_str(),
+              1000 * j["base_pos_rmse_m"].get<double>(), j["base_rot_rmse_deg"].get<double>(), cycles, j["replans"].get<int>(),
+              j["fallbacks"].get<int>(), j["solve_ms"]["p50"].get<double>(), j["solve_ms"]["p99"].get<double>(),
+              j["real_time_factor"].get<double>(), j["trajectory_digest"].get<std::string>().c_str());
+  EXPECT_FALSE(j["fell"].get<bool>()) << j["fell_reason"] << " at " << j["sim"]["fell_time_s"];
+  EXPECT_DOUBLE_EQ(j["sim_time_s"].get<double>(), 330.0);
+  EXPECT_TRUE(j["reached_goal"].get<bool>()) << "final base " << j["sim"]["final_base"].dump();
+  EXPECT_GE(j["onboard"]["goal_arrivals"].get<int>(), 16) << "every goal reached in its 20 s";
+  EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.01);
+  EXPECT_LT(j["base_rot_rmse_deg"].get<double>(), 1.0);
+  EXPECT_EQ(j["replans"].get<int>() + j["fallbacks"].get<int>(), cycles);
+  EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
+}
+
 TEST(Walking, LockstepTrotIsDeterministic) {
   const std::string args = "--scenario " + scenario("flat_goal_3m.yaml") + " --gait trot --no-depth --duration 3.5";
   const SilRun a = sil(args), b = sil(args);

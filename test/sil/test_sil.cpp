@@ -127,7 +127,9 @@ TEST(Sil, MalformedAndOutOfOrderMessagesAreRejectedAndCounted) {
   // A NaN command that arrives after the sim moved on is rejected for its state seq instead.
   EXPECT_EQ(cm["non_finite"].get<int>() + cm["wrong_state_seq"].get<int>(),
             inj["commands"]["non_finite"].get<int>() + inj["commands"]["wrong_state_seq"].get<int>());
-  EXPECT_GT(cm["non_finite"].get<int>(), 0);
+  // Under load every NaN command can arrive late (CI once counted all as wrong_state_seq); the
+  // simulator's non-finite check itself is tested in test_sim_lockstep.
+  EXPECT_GT(cm["non_finite"].get<int>() + cm["wrong_state_seq"].get<int>(), 0);
   // Rejected messages change nothing: the executed trajectory is the clean run's.
   EXPECT_EQ(j["trajectory_digest"], clean.report["trajectory_digest"]);
   EXPECT_FALSE(j["fell"].get<bool>());

@@ -71,11 +71,13 @@ TEST(HalConformance, SimPassesInLockstep) {
 }
 
 // Only the wall-clock rules can fail because a shared CI machine was busy: those get one retry.
+// command.pd_law counts too: a checker scheduled late shows the peer's watchdog in some states
+// (CI once measured 94.5% of the states within the law against the rule's 95%).
 bool onlyTimingFailed(const Check& c) {
   if (c.report.is_discarded() || c.report["failed"].empty()) return false;
   for (const auto& f : c.report["failed"]) {
     const std::string name = f;
-    if (name.rfind("timing.", 0) != 0 && name != "state.seq_gaps") return false;
+    if (name.rfind("timing.", 0) != 0 && name != "state.seq_gaps" && name != "command.pd_law") return false;
   }
   return true;
 }

@@ -72,12 +72,7 @@ TEST(LmtrMpcGuess, MidGaitGuessMeetsTheInitialStateAndIsNearFeasible) {
   mpc::MpcController controller(robot, pm, params, cfg, std::move(adapter));
   auto terrain = std::make_shared<terrain::FlatTerrain>(0.0);
   const planner::Task stand = planner::standingTask(pm, terrain, 0.0, 0.0, 0.0);
-  mpc::Measurement now;
-  now.com = stand.start;
-  for (std::size_t i = 0; i < 4; ++i) {
-    now.foot[i] = stand.feet[i].position;
-    now.contact[i] = true;
-  }
+  mpc::Measurement now = mpc::measurementAtTaskStart(stand);
   const mpc::UserGoal goal{4.0, 0.0, 0.0};
   // Two cycles of the 2.5 Hz MPC from standing, tracked exactly: the third starts mid-gait.
   std::shared_ptr<const mpc::MpcPlan> plan;
@@ -161,12 +156,7 @@ TEST(LmtrMpcGuess, NominalMpcLoopWalksFourMetresAtSpeed) {
           std::string(STRIDE_SOURCE_DIR) + "/models/lmtr_flat_v1.lmtr", lmtr::TaskKind::kFlat)));
   auto terrain = std::make_shared<terrain::FlatTerrain>(0.0);
   const planner::Task stand = planner::standingTask(pm, terrain, 0.0, 0.0, 0.0);
-  mpc::Measurement now;
-  now.com = stand.start;
-  for (std::size_t i = 0; i < 4; ++i) {
-    now.foot[i] = stand.feet[i].position;
-    now.contact[i] = true;
-  }
+  mpc::Measurement now = mpc::measurementAtTaskStart(stand);
   std::shared_ptr<const mpc::MpcPlan> plan;
   int accepted = 0;
   double max_vx = 0.0;

@@ -41,13 +41,7 @@ mpc::MpcPlan solved(const planner::TrajectoryProblem& problem, const planner::So
 TEST(RecedingHorizon, CyclesReuseThePreviousPlanAndConverge) {
   Fixture fx;
   const planner::Task start_task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
-  mpc::Measurement m;
-  m.t = 0.0;
-  m.com = start_task.start;
-  for (int i = 0; i < 4; ++i) {
-    m.foot[static_cast<size_t>(i)] = start_task.feet[static_cast<size_t>(i)].position;
-    m.contact[static_cast<size_t>(i)] = true;
-  }
+  mpc::Measurement m = mpc::measurementAtTaskStart(start_task);
   const mpc::UserGoal user_goal{2.0, 0.0, 0.0};
   bool clamped = false;
   planner::Goal goal = mpc::segmentGoal(m.com, user_goal, mpc::SegmentLimits{}, &clamped);
@@ -208,12 +202,7 @@ TEST(MpcController, InitialStateTargetIsRefreshedDuringTheSolveAndThePlanStartsT
   cfg.alpha = mpc::PredictionGains{1, 1, 1, 1};
   mpc::MpcController mpc(fx.robot, fx.model, fx.params, cfg, std::make_unique<mpc::RecedingHeuristic>());
   const planner::Task start = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
-  mpc::Measurement m;
-  m.com = start.start;
-  for (int i = 0; i < 4; ++i) {
-    m.foot[static_cast<size_t>(i)] = start.feet[static_cast<size_t>(i)].position;
-    m.contact[static_cast<size_t>(i)] = true;
-  }
+  mpc::Measurement m = mpc::measurementAtTaskStart(start);
   mpc::CycleReport rep;
   const auto first = mpc.cycle(0, 0.0, m, nullptr, mpc::UserGoal{1.0, 0.0, 0.0}, fx.flat, nullptr, &rep);
   ASSERT_TRUE(first) << rep.reason;
@@ -241,12 +230,7 @@ TEST(MpcController, AFailedCycleSaysWhyAndReturnsNoPlan) {
   cfg.first_cycle_max_iterations = 1;
   mpc::MpcController mpc(fx.robot, fx.model, fx.params, cfg, std::make_unique<mpc::RecedingHeuristic>());
   const planner::Task start = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
-  mpc::Measurement m;
-  m.com = start.start;
-  for (int i = 0; i < 4; ++i) {
-    m.foot[static_cast<size_t>(i)] = start.feet[static_cast<size_t>(i)].position;
-    m.contact[static_cast<size_t>(i)] = true;
-  }
+  mpc::Measurement m = mpc::measurementAtTaskStart(start);
   mpc::CycleReport rep;
   EXPECT_EQ(mpc.cycle(0, 0.0, m, nullptr, mpc::UserGoal{1.0, 0.0, 0.0}, fx.flat, nullptr, &rep), nullptr);
   EXPECT_FALSE(rep.accepted);

@@ -9,6 +9,24 @@
 #include <cstdio>
 #include <string>
 
+namespace {
+
+// What every walk to a goal must show: no fall, the goal reached, tracked closely, and every
+// planning cycle either a new plan or a counted fallback, under 2% of them fallbacks. Planning
+// cycles only: at the goal the MPC stops replanning.
+void expectPlannedWalkToGoal(const nlohmann::json& j, int min_cycles) {
+  EXPECT_FALSE(j["fell"].get<bool>()) << j["fell_reason"];
+  EXPECT_TRUE(j["reached_goal"].get<bool>()) << "final base " << j["sim"]["final_base"].dump();
+  EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.03);
+  EXPECT_LT(j["base_rot_rmse_deg"].get<double>(), 3.0);
+  const int cycles = j["onboard"]["mpc_cycles"].get<int>();
+  EXPECT_GT(cycles, min_cycles);
+  EXPECT_EQ(j["replans"].get<int>() + j["fallbacks"].get<int>(), cycles);
+  EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
+}
+
+}  // namespace
+
 TEST(Walking, TrotReachesAGoalThreeMetresAheadWithoutFalling) {
   const SilRun r = sil("--scenario " + scenario("flat_goal_3m.yaml") + " --gait trot --no-depth");
   ASSERT_EQ(r.rc, 0) << r.out;
@@ -20,16 +38,8 @@ TEST(Walking, TrotReachesAGoalThreeMetresAheadWithoutFalling) {
               j["base_rot_rmse_deg"].get<double>(), j["onboard"]["mpc_cycles"].get<int>(), j["replans"].get<int>(),
               j["fallbacks"].get<int>(), j["solve_ms"]["p50"].get<double>(), j["real_time_factor"].get<double>());
   EXPECT_TRUE(j["mpc_active"].get<bool>());
-  EXPECT_FALSE(j["fell"].get<bool>()) << j["fell_reason"];
-  EXPECT_TRUE(j["reached_goal"].get<bool>()) << "final base " << j["sim"]["final_base"].dump();
   EXPECT_GT(j["distance_m"].get<double>(), 2.8);
-  EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.03);
-  EXPECT_LT(j["base_rot_rmse_deg"].get<double>(), 3.0);
-  // Planning cycles only: at the goal the MPC stops replanning (about 8 s of walking at 10 Hz).
-  const int cycles = j["onboard"]["mpc_cycles"].get<int>();
-  EXPECT_GT(cycles, 60);
-  EXPECT_EQ(j["replans"].get<int>() + j["fallbacks"].get<int>(), cycles);
-  EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
+  expectPlannedWalkToGoal(j, 60);  // about 8 s of walking at 10 Hz
   ASSERT_TRUE(j["mean_speed_to_goal_mps"].is_number()) << j.dump();
   EXPECT_GE(j["mean_speed_to_goal_mps"].get<double>(), 0.3) << "walking speed from the first plan to the goal";
 }
@@ -48,16 +58,8 @@ TEST(Walking, TrotReachesAGoalOneMetreSidewaysTurnedNinetyDegrees) {
               1000 * j["base_pos_rmse_m"].get<double>(), j["base_rot_rmse_deg"].get<double>(),
               j["onboard"]["mpc_cycles"].get<int>(), j["replans"].get<int>(), j["fallbacks"].get<int>(),
               j["solve_ms"]["p50"].get<double>());
-  EXPECT_FALSE(j["fell"].get<bool>()) << j["fell_reason"];
-  EXPECT_TRUE(j["reached_goal"].get<bool>()) << "final base " << j["sim"]["final_base"].dump();
   EXPECT_LT(std::abs(j["sim"]["goal_yaw_error_deg"].get<double>()), 5.0);
-  EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.03);
-  EXPECT_LT(j["base_rot_rmse_deg"].get<double>(), 3.0);
-  // Planning cycles only (the MPC stops replanning at the goal): about 5 s of walking.
-  const int cycles = j["onboard"]["mpc_cycles"].get<int>();
-  EXPECT_GT(cycles, 35);
-  EXPECT_EQ(j["replans"].get<int>() + j["fallbacks"].get<int>(), cycles);
-  EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
+  expectPlannedWalkToGoal(j, 35);  // about 5 s of walking
 }
 
 // Issue #5's endurance run: 330 s of trot on flat ground, the goal moved every 20 s (16 goals

@@ -194,6 +194,17 @@ Measurement measurementOnPlan(const MpcPlan& plan, double t) {
   return m;
 }
 
+Measurement measurementAtTaskStart(const planner::Task& task, double t) {
+  Measurement m;
+  m.t = t;
+  m.com = task.start;
+  for (size_t i = 0; i < m.foot.size(); ++i) {
+    m.foot[i] = task.feet[i].position;
+    m.contact[i] = task.feet[i].phase == planner::FootPhase::kStance;
+  }
+  return m;
+}
+
 std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, const MpcPlan* prev, double t_next) {
   std::vector<double> x = init::naiveGuess(problem);
   if (!prev || !prev->solution.valid()) return x;

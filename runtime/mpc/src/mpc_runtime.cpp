@@ -119,18 +119,18 @@ void MpcRuntime::release(Nanos t_k_ns) {
   std::shared_ptr<const mpc::MpcPlan> plan;
   wbc::WbcState s;
   const bool have_state = (!config_.lockstep || history_->waitFor(t_k)) && history_->at(t_k, &s);
+  const mpc::Measurement now = have_state ? mpc::measure(s, robot_, controller_->model()) : mpc::Measurement{};
+  const mpc::UserGoal goal = have_state ? goal_(t_k) : mpc::UserGoal{};
   if (have_state && config_.stop_at_goal) {
-    const mpc::Measurement m = mpc::measure(s, robot_, controller_->model());
-    const mpc::UserGoal g = goal_(t_k);
     auto near = [&](const Eigen::Vector3d& p, double yaw, double dist, double angle) {
-      return std::hypot(g.x - p.x(), g.y - p.y()) <= dist && std::abs(std::remainder(g.yaw - yaw, 2.0 * M_PI)) <= angle;
+      return std::hypot(goal.x - p.x(), goal.y - p.y()) <= dist && std::abs(std::remainder(goal.yaw - yaw, 2.0 * M_PI)) <= angle;
     };
     if (at_goal_) {
-      at_goal_ = near(m.com.position, m.com.euler.z(), config_.resume_distance_m, config_.resume_angle_rad);
+      at_goal_ = near(now.com.position, now.com.euler.z(), config_.resume_distance_m, config_.resume_angle_rad);
     } else if (current_ && current_->covers(t_k)) {
       const planner::PlanSample end = current_->sample(current_->endTime());
       at_goal_ = near(end.base_position, end.base_euler.z(), config_.arrive_tolerance_m, config_.arrive_tolerance_rad) &&
-                 near(m.com.position, m.com.euler.z(), config_.resume_distance_m, config_.resume_angle_rad);
+                 near(now.com.position, now.com.euler.z(), config_.resume_distance_m, config_.resume_angle_rad);
       if (at_goal_) ++arrivals_;
     }
     if (at_goal_) {
@@ -140,7 +140,6 @@ void MpcRuntime::release(Nanos t_k_ns) {
     }
   }
   if (have_state) {
-    const mpc::Measurement now = mpc::measure(s, robot_, controller_->model());
     Updates updates(this, t_k);
     bool forced = false;
     for (const ForcedSolverFailure& f : config_.forced_failures)
@@ -156,7 +155,7 @@ void MpcRuntime::release(Nanos t_k_ns) {
           config_.lockstep ? 0.0
                            : std::max(1e-3, std::min(to_start - config_.deadline_margin_s,
                                                      config_.solve_budget_fraction * (t_next - t_k))));
-      plan = controller_->cycle(k_, t_next, now, &updates, goal_(t_k), terrain_(t_k), current_.get(), &report);
+      plan = controller_->cycle(k_, t_next, now, &updates, goal, terrain_(t_k), current_.get(), &report);
     }
     MpcCycleRecord rec;
     rec.forced = forced;

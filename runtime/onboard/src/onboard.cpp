@@ -135,13 +135,13 @@ std::string runOnboard(const OnboardConfig& config) {
   j["failed_solves"] = st.failed_solves;
   j["fallbacks"] = st.fallbacks;
   j["regain_events"] = st.regain_events;
-  j["actuation_delay"] = {{"compensation", loop.delay_compensation == WbcLoopOptions::DelayCompensation::Off
-                                               ? "off"
-                                               : (loop.delay_compensation == WbcLoopOptions::DelayCompensation::Auto ? "auto" : "fixed")},
+  const char* const kCompensation[] = {"off", "auto", "fixed"};  // WbcLoopOptions::DelayCompensation order
+  const double tick_ms = 1e3 * toSeconds(loop.period);
+  j["actuation_delay"] = {{"compensation", kCompensation[static_cast<int>(loop.delay_compensation)]},
                           {"estimator_lag_ticks", st.estimator_lag_ticks},
                           {"baseline_lag_ticks", loop.baseline_lag_ticks},
-                          {"compensated_ms_last", 2.5 * st.actuation_delay_ticks},
-                          {"compensated_ms_max", 2.5 * st.max_actuation_delay_ticks},
+                          {"compensated_ms_last", tick_ms * st.actuation_delay_ticks},
+                          {"compensated_ms_max", tick_ms * st.max_actuation_delay_ticks},
                           {"compensated_ticks", st.delay_compensated_ticks}};
   const HalCounters& hc = hal.counters();
   nlohmann::json rej = nlohmann::json::object();

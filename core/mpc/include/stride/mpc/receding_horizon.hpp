@@ -48,6 +48,8 @@ Measurement measure(const wbc::WbcState& state, const robot::RobotDescription& r
 // The measurement of a robot that follows `plan` exactly (at time t): for perfect-tracking
 // experiments and tests of the receding-horizon loop.
 Measurement measurementOnPlan(const MpcPlan& plan, double t);
+// The robot where a task starts (CoM state, feet, contact = stance), measured at time t.
+Measurement measurementAtTaskStart(const planner::Task& task, double t = 0.0);
 
 // eq. (3)-(4): chi_hat(t_next) = chi*(t_next) + alpha (chi(t) - chi*(t)), per base component.
 // Velocities 0.25 (0.5 before). In lockstep the last in-solver refresh comes after Ipopt's last

@@ -86,6 +86,42 @@ TEST(RecedingHorizon, CyclesReuseThePreviousPlanAndConverge) {
   EXPECT_GT(plan.sample(plan.endTime()).base_position.x(), 0.3) << "the plan moves towards the goal";
 }
 
+// A swing that began just before the next plan's start (here 1 us: a lift-off at its lower bound
+// lands on the period) is planned again from its stance: as a fixed swing it was one cubic from
+// the foot at rest on the ground to its landing, and the foot was dragged without lifting.
+TEST(RecedingHorizon, ASwingThatHasJustBegunIsPlannedAgainAndLifts) {
+  Fixture fx;
+  const planner::Task start_task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
+  const mpc::Measurement m = mpc::measurementAtTaskStart(start_task);
+  bool clamped = false;
+  const mpc::UserGoal user_goal{2.0, 0.0, 0.0};
+  planner::Goal goal = mpc::segmentGoal(m.com, user_goal, mpc::SegmentLimits{}, &clamped);
+  planner::Task task = mpc::nextTask(nullptr, 0.0, m, m.com, goal, fx.flat, fx.gait, fx.model, fx.params);
+  auto problem = std::make_unique<planner::TrajectoryProblem>(fx.model, fx.params, task);
+  const planner::SolveResult r = planner::solve(*problem, init::naiveGuess(*problem), fx.options);
+  ASSERT_TRUE(r.stats.converged) << r.stats.status;
+  const mpc::MpcPlan plan = solved(*problem, r, 0.0, 0);
+  int foot = 0;
+  for (int i = 1; i < 4; ++i)
+    if (plan.solution.schedule(i).lift_off < plan.solution.schedule(foot).lift_off) foot = i;
+  const planner::FootSchedule first = plan.solution.schedule(foot);
+  const double t_next = first.lift_off + 1e-6;
+  const mpc::Measurement now = mpc::measurementOnPlan(plan, t_next - 0.05);
+  const planner::BaseState predicted = mpc::predictBase(plan, t_next, now, mpc::PredictionGains{});
+  goal = mpc::segmentGoal(predicted, user_goal, mpc::SegmentLimits{}, &clamped);
+  task = mpc::nextTask(&plan, t_next, now, predicted, goal, fx.flat, fx.gait, fx.model, fx.params);
+  EXPECT_EQ(task.feet[static_cast<size_t>(foot)].phase, planner::FootPhase::kStance) << "foot " << foot;
+  problem = std::make_unique<planner::TrajectoryProblem>(fx.model, fx.params, task);
+  const planner::SolveResult r2 = planner::solve(*problem, mpc::heuristicGuess(*problem, &plan, t_next), fx.options);
+  ASSERT_TRUE(r2.stats.converged) << r2.stats.status << " worst " << r2.stats.worst_group;
+  const planner::FootSchedule again = r2.solution.schedule(foot);
+  EXPECT_LE(again.lift_off, fx.params.lift_off_margin + 0.05) << "it lifts off at once";
+  double apex = 0.0;
+  for (double t = again.lift_off; t <= again.touchdown; t += 0.01) apex = std::max(apex, r2.solution.sample(t).foot_position[static_cast<size_t>(foot)].z());
+  std::printf("foot %d: lift-off %.3f s after the plan start, apex %.3f m\n", foot, again.lift_off, apex);
+  EXPECT_GT(apex, task.feet[static_cast<size_t>(foot)].position.z() + 0.04) << "the swing lifts the foot";
+}
+
 TEST(RecedingHorizon, SegmentGoalLimitsSidestepsAndTurnsInTheBodyFrame) {
   mpc::SegmentLimits lim;
   lim.max_distance = 0.42;  // the trot: 0.35 m/s over 1.2 s

@@ -121,3 +121,81 @@ TEST(WbcClosedLoop, LateTouchdownIsRegainedOnThreeLegs) {
   EXPECT_EQ(wbc.failedSolves(), 0);
   std::printf("regain: %d ticks in regain, contact at %.4f s (planned touchdown 1.7 s)\n", regain_ticks, touch_time);
 }
+
+namespace {
+
+// LF lifted and sent to a point out of its reach (far behind the hip, in the air) while the
+// robot stands on three legs. Returns the closest the knee came to straight, on its nominal side
+// (negative: it flipped through the singularity).
+double kneeDepthReachingOutOfWorkspace(const WbcGains& gains, bool* fell) {
+  const auto d = robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath());
+  const scenario::Scenario sc = scenario::parseScenario("name: reach\nduration_s: 4\ngait: stand\n");
+  sim::SimOptions so;
+  so.noise = false;
+  sim::Simulator simulator(d, sc, so);
+  WholeBodyController wbc(d, ControllerModel::build(d), gains, 0.0025);
+  StandMotion mo;
+  mo.stand_up_duration_s = 0.5;
+  StandReference stand(d, mo);
+  const int leg = 0;
+  const double side = d.nominalJoints()[2] > 0 ? 1.0 : -1.0;
+  Vec3 foot0 = Vec3::Zero(), base_shift = Vec3::Zero();
+  double min_depth = 1e9;
+  std::int64_t seq = 0;
+  for (int k = 0; k <= static_cast<int>(2.5 / 0.0025); ++k) {
+    const auto& m = simulator.state();
+    const WbcState s = toState(m);
+    if (!stand.started()) {
+      const auto& model = wbc.updateModel(s);
+      FootArray feet;
+      for (int l = 0; l < kNumLegs; ++l) feet[l] = model.footPosition(l);
+      stand.start(s.time, s, feet);
+      foot0 = feet[leg];
+      base_shift = Vec3((feet[1].x() + feet[2].x() + feet[3].x()) / 3 - stand.nominalBasePos().x(),
+                        (feet[1].y() + feet[2].y() + feet[3].y()) / 3 - stand.nominalBasePos().y(), 0.0) * 0.7;
+    }
+    WbcReference r;
+    stand.sample(s.time, &r);
+    r.base_pos += smooth((s.time - 0.5) / 0.6) * base_shift;
+    const double ts = (s.time - 1.3) / 0.3;
+    if (ts >= 0) {
+      r.contact[leg] = false;
+      r.foot_force[leg].setZero();
+      r.foot_pos[leg] = foot0 + smooth(ts) * Vec3(-0.5, 0.0, 0.06);  // ~0.1 m beyond the leg's reach
+      for (int l = 1; l < kNumLegs; ++l) r.foot_force[l] = Vec3(0, 0, d.totalMass() * 9.81 / 3);
+    }
+    const WbcOutput& out = wbc.tick(s, r);
+    if (ts >= 0) min_depth = std::min(min_depth, side * s.q[3 * leg + 2]);
+    stride_lcm::joint_command_t c{};
+    c.seq = ++seq;
+    c.state_seq = m.seq;
+    c.mode = stride_lcm::joint_command_t::MODE_TORQUE_PD;
+    for (int j = 0; j < kNumJoints; ++j) {
+      c.tau_ff[j] = out.tau[j];
+      c.q_des[j] = out.q_des[j];
+      c.qd_des[j] = out.qd_des[j];
+      c.kp[j] = out.kp[j];
+      c.kd[j] = out.kd[j];
+    }
+    if (simulator.accept(c, m.seq, m.seq) != sim::CommandVerdict::Accepted) break;
+    simulator.tick();
+  }
+  *fell = simulator.fall().fell;
+  return min_depth;
+}
+
+}  // namespace
+
+// Real time showed it (a stance leg over-extended, then lifted): a swing reference out of reach
+// straightens the knee through 0 rad, where ANYmal's knee flips and flails at the torque limit.
+TEST(WbcClosedLoop, KneeGuardKeepsAnOverreachingLegBent) {
+  WbcGains off;
+  off.w_knee_guard = 0.0;
+  bool fell_off = false, fell_on = false;
+  const double depth_off = kneeDepthReachingOutOfWorkspace(off, &fell_off);
+  const double depth_on = kneeDepthReachingOutOfWorkspace(WbcGains{}, &fell_on);
+  std::printf("closest to straight: %.3f rad without the guard, %.3f rad with it\n", depth_off, depth_on);
+  EXPECT_LT(depth_off, 0.05) << "the target must be out of reach for the test to mean anything";
+  EXPECT_GT(depth_on, 0.10);
+  EXPECT_FALSE(fell_on);
+}

@@ -357,7 +357,7 @@ int main(int argc, char** argv) {
     std::error_code ec;
     std::filesystem::create_directories(args.artifacts, ec);
     onboard_cmd.insert(onboard_cmd.end(), {"--tracking-csv", args.artifacts + "/tracking.csv", "--solver-csv",
-                                           args.artifacts + "/solver.csv"});
+                                           args.artifacts + "/solver.csv", "--cycle-csv", args.artifacts + "/cycles.csv"});
   }
   if (args.stop_commands_at) {
     onboard_cmd.push_back("--stop-commands-at");

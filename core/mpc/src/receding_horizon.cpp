@@ -31,6 +31,11 @@ Vec3 onTerrain(const Vec3& p, const terrain::Terrain& t, double radius) {
 }
 
 constexpr double kMinRemainingSwing = 0.005;  // s: a swing this close to touchdown counts as landed
+// s: a swing that began less than this before the plan's start is planned again from its stance.
+// As a fixed swing it would be one cubic from the foot's place (still on the ground, at rest) to
+// its landing: no lift at all, the foot dragged over the ground without support (seen in real
+// time, where a lift-off at its lower bound fell on the next plan's start).
+constexpr double kMinElapsedSwing = 0.005;
 
 }  // namespace
 
@@ -133,6 +138,7 @@ planner::Task nextTask(const MpcPlan* prev, double t_next, const Measurement& no
     const PlanSample ps = prev->sample(t_next);
     double landing = 0.0;  // s from t_next until this foot's current or next stance starts
     if (ph == PlanPhase::kSwing && s.touchdown - tau < kMinRemainingSwing) ph = PlanPhase::kStance2;
+    if (ph == PlanPhase::kSwing && tau - s.lift_off < kMinElapsedSwing) ph = PlanPhase::kStance1;
     if (ph == PlanPhase::kFixedSwing && s.window_start - tau < kMinRemainingSwing) ph = PlanPhase::kStance1;
     switch (ph) {
       case PlanPhase::kFixedSwing: {

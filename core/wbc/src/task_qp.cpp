@@ -11,7 +11,7 @@ struct TaskQp::Impl {
   proxsuite::proxqp::dense::QP<double> qp;
 };
 
-TaskQp::TaskQp(int n, int n_eq, int n_in, int max_iter, double eps_abs)
+TaskQp::TaskQp(int n, int n_eq, int n_in, int max_iter, int max_iter_in, double eps_abs)
     : H(Eigen::MatrixXd::Zero(n, n)),
       A(Eigen::MatrixXd::Zero(n_eq, n)),
       C(Eigen::MatrixXd::Zero(n_in, n)),
@@ -31,7 +31,7 @@ TaskQp::TaskQp(int n, int n_eq, int n_in, int max_iter, double eps_abs)
   // strict and the iteration caps bound the time instead.
   s.eps_primal_inf = 1e-14;
   s.eps_dual_inf = 1e-14;
-  s.max_iter_in = 100;
+  s.max_iter_in = max_iter_in;
   s.compute_timings = false;  // no clocks inside core; the runtime times the tick
   s.initial_guess = proxsuite::proxqp::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
 }

@@ -24,13 +24,22 @@ WholeBodyController::WholeBodyController(const robot::RobotDescription& descript
       gains_(gains),
       dt_(dt),
       contacts_(gains),
-      qp_(kNumQpVariables, kNumEqualities, kNumInequalities, gains.qp_max_iter, gains.qp_eps_abs) {
+      qp_(kNumQpVariables, kNumEqualities, kNumInequalities, gains.qp_max_iter, gains.qp_max_iter_in, gains.qp_eps_abs) {
   if (!model_) throw ControllerModelError("whole-body controller: no model given");
   if (!(dt > 0.0)) throw ControllerModelError("whole-body controller: control period must be > 0");
   const JointVector urdf_limits = description.torqueLimits();
   for (int j = 0; j < kNumJoints; ++j) {
     const double lim = urdf_limits[j] > 0.0 ? std::min(urdf_limits[j], gains_.torque_limit) : gains_.torque_limit;
     torque_limit_[j] = lim;
+  }
+  if (!(gains_.knee_guard_start_rad > gains_.knee_guard_full_rad && gains_.knee_guard_full_rad >= 0.0))
+    throw ControllerModelError("whole-body controller: knee guard needs start > full >= 0 rad");
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const double q = description.nominalJoints()[3 * leg + 2];
+    if (std::abs(q) < gains_.knee_guard_start_rad)
+      throw ControllerModelError("whole-body controller: nominal knee angle of leg " + std::to_string(leg) +
+                                 " is inside the knee guard");
+    knee_side_[static_cast<size_t>(leg)] = q > 0.0 ? 1.0 : -1.0;
   }
   reset();
 }
@@ -108,6 +117,21 @@ void WholeBodyController::buildProblem(const WbcState& state, const WbcReference
     if (stance[li]) g.segment<3>(fc) -= gains_.w_force * ref_.foot_force[li];
   }
   H.topLeftCorner<kNumDofs, kNumDofs>().diagonal().array() += gains_.w_qdd_reg;
+  bool guarded = false;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const int j = 6 + 3 * leg + 2;  // the knee's qdd index
+    const double side = knee_side_[static_cast<size_t>(leg)];
+    const double depth = side * state_.q[3 * leg + 2];  // > 0 on the nominal side
+    if (depth >= gains_.knee_guard_start_rad) continue;
+    const double fade = std::min(1.0, (gains_.knee_guard_start_rad - depth) /
+                                          (gains_.knee_guard_start_rad - gains_.knee_guard_full_rad));
+    const double target = side * gains_.knee_guard_kp * (gains_.knee_guard_start_rad - depth) -
+                          gains_.knee_guard_kd * state_.qd[3 * leg + 2];
+    H(j, j) += fade * gains_.w_knee_guard;
+    g[j] -= fade * gains_.w_knee_guard * target;
+    guarded = true;
+  }
+  if (guarded) ++knee_guard_ticks_;
 
   // --- equalities -------------------------------------------------------------------------
   const MassMatrix& M = m.massMatrix();

@@ -24,6 +24,8 @@ const char* kUsage =
     "  --tracking-csv PATH          write planned vs executed base and feet (walk, trot)\n"
     "  --lmtr-model PATH            gait lmtr: the model file (default models/lmtr_{flat,terrain}_v1.lmtr)\n"
     "  --solver-csv PATH            write cost and inf_pr per iteration per MPC cycle (walk, trot)\n"
+    "  --cycle-csv PATH             write one row per MPC cycle: the guess's worst violation, how far the\n"
+    "                               in-solver updates moved the target, iterations, outcome (walk, trot)\n"
     "  --mode lockstep|realtime     lockstep (default): one tick per state, sim time as the clock\n"
     "  --duration S                 runtime seconds to run (default: the scenario's duration_s;\n"
     "                               0: until the state stream ends)\n"
@@ -66,7 +68,7 @@ int main(int argc, char** argv) {
   using namespace stride::runtime;
   OnboardConfig cfg;
   cfg.lcm_url = kDefaultLcmUrl;
-  std::string gait, tracking_csv, solver_csv, lmtr_model;
+  std::string gait, tracking_csv, solver_csv, cycle_csv, lmtr_model;
   double mpc_hz = 0.0;
   int max_iter = 0;
   std::string perception = "auto";
@@ -103,6 +105,7 @@ int main(int argc, char** argv) {
     else if (opt == "--max-iter") max_iter = static_cast<int>(number(opt, value(), 1, 10000));
     else if (opt == "--tracking-csv") tracking_csv = value();
     else if (opt == "--solver-csv") solver_csv = value();
+    else if (opt == "--cycle-csv") cycle_csv = value();
     else if (opt == "--lmtr-model") lmtr_model = value();
     else if (opt == "--perception") {
       perception = value();
@@ -154,6 +157,7 @@ int main(int argc, char** argv) {
         o.tracking_csv = tracking_csv;
         o.stop_at_goal = stop_at_goal;
         o.solver_csv = solver_csv;
+        o.cycle_csv = cycle_csv;
         o.mpc_cpu = mpc_cpu;
         if (!realtime_priorities) o.mpc_rt_priority = o.perception_rt_priority = 0;
         o.lmtr_model = lmtr_model;

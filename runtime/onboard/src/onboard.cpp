@@ -133,6 +133,7 @@ std::string runOnboard(const OnboardConfig& config) {
   j["stale_ticks"] = st.stale_ticks;
   j["watchdog_trips"] = st.watchdog_trips;
   j["failed_solves"] = st.failed_solves;
+  j["knee_guard_ticks"] = st.knee_guard_ticks;
   j["fallbacks"] = st.fallbacks;
   j["regain_events"] = st.regain_events;
   const char* const kCompensation[] = {"off", "auto", "fixed"};  // WbcLoopOptions::DelayCompensation order

@@ -12,7 +12,7 @@ namespace stride::wbc {
 
 class TaskQp {
  public:
-  TaskQp(int n, int n_eq, int n_in, int max_iter, double eps_abs);
+  TaskQp(int n, int n_eq, int n_in, int max_iter, int max_iter_in, double eps_abs);
   ~TaskQp();
   TaskQp(const TaskQp&) = delete;
   TaskQp& operator=(const TaskQp&) = delete;

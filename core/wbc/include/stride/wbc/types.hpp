@@ -75,12 +75,22 @@ struct WbcGains {
   double regain_min_speed = 0.15;    // m/s, contact regain descent when the plan gives none
   double regain_max_depth = 0.20;    // m below the planned touchdown before a late foot stops
   int stance_loss_ticks = 8;         // a stance foot without contact this many ticks becomes a late foot
+  // Knee guard: a knee that straightens towards 0 rad (the leg's singularity, where ANYmal's
+  // unlimited knee can flip to the other side and flail) is pushed back on its nominal side by a
+  // joint-space task, fading in from knee_guard_start_rad to full weight at knee_guard_full_rad.
+  double knee_guard_start_rad = 0.35, knee_guard_full_rad = 0.15;
+  double knee_guard_kp = 400.0, knee_guard_kd = 40.0, w_knee_guard = 100.0;
   // Low-level joint PD sent with the feed-forward torque (about the predicted motion).
   double joint_kp = 0.0, joint_kd = 1.0;
   // QP sizing: false keeps one fixed-size problem (18 + 12 variables, non-stance forces pinned
   // to zero by equalities) and only updates it; true re-runs the setup when the stance set changes.
   bool reinit_on_contact_change = false;
-  int qp_max_iter = 200;
+  // The QP's work per tick is bounded (outer proximal x inner Newton iterations, ~8 us each):
+  // a warm-started tick takes 2 (p50) to 8 (p99); problems that need hundreds (a robot that is
+  // falling, a near-infeasible contact set) stole whole ticks from the 400 Hz loop (up to 6806
+  // iterations, 52 ms). Past the cap the tick keeps the last good torques.
+  int qp_max_iter = 10;     // outer
+  int qp_max_iter_in = 10;  // inner, per outer
   double qp_eps_abs = 1e-6;
 };
 

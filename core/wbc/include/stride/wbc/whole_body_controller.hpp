@@ -49,6 +49,7 @@ class WholeBodyController {
   const WbcOutput& output() const { return out_; }
   long failedSolves() const { return failed_solves_; }
   long fallbacks() const { return fallbacks_; }
+  long kneeGuardTicks() const { return knee_guard_ticks_; }  // ticks with a knee inside the guard
   void reset();
 
  private:
@@ -56,6 +57,7 @@ class WholeBodyController {
   WbcGains gains_;
   double dt_;
   JointVector torque_limit_;
+  std::array<double, kNumLegs> knee_side_{};  // sign of each knee's nominal angle
   ContactLogic contacts_;
   TaskQp qp_;
   WbcState state_;
@@ -67,6 +69,7 @@ class WholeBodyController {
   bool solved_ = false;
   long failed_solves_ = 0;
   long fallbacks_ = 0;
+  long knee_guard_ticks_ = 0;
 };
 
 }  // namespace stride::wbc

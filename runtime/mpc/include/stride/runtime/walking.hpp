@@ -52,6 +52,7 @@ struct WalkingOptions {
   bool stop_at_goal = true;        // false: keep trotting in place at the goal (MpcRuntimeConfig)
   std::string tracking_csv;      // planned vs executed log, written at stop() when set
   std::string solver_csv;        // cost and inf_pr per iteration per cycle, written at stop() when set
+  std::string cycle_csv;         // one row per MPC cycle (guess, targets, outcome), written at stop() when set
   std::string lmtr_model;        // gait lmtr: model file; empty: defaultLmtrModelPath()
   int mpc_rt_priority = 60;
   int mpc_cpu = -1;
@@ -106,6 +107,7 @@ class WalkingStack final : public OnboardExtension {
   int64_t telemetry_seq_ = 0;
   int reasons_printed_ = 0;
   std::vector<std::array<double, 4>> solver_rows_;  // cycle, iteration, cost, inf_pr
+  std::vector<std::string> cycle_rows_;
   std::unique_ptr<TrackingLog> tracking_;
   bool stopped_ = false;
 #ifdef STRIDE_HAVE_PERCEPTION

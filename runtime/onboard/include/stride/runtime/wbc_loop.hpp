@@ -89,6 +89,7 @@ struct WbcLoopStats {
   std::int64_t stale_ticks = 0;       // real time: released without a fresh frame
   std::int64_t watchdog_trips = 0;    // real time: entered damping for lack of frames
   std::int64_t failed_solves = 0, fallbacks = 0, regain_events = 0;
+  std::int64_t knee_guard_ticks = 0;  // ticks with a knee near straight (the WBC's knee guard active)
   std::vector<double> exec_ms;        // per tick (reserved up front)
   std::vector<int> qp_iterations;
   double first_time_s = -1, last_time_s = 0;

@@ -145,6 +145,7 @@ int main(int argc, char** argv) {
     viol.push_back(t.stats.final_inf_pr);
     ms.push_back(t.stats.solve_ms);
     guess.push_back(v0);
+    gg = problem->describeWorstViolation(x0.data());
     std::printf("cycle %2d: guess %.3g (%s) -> %d it %.3g (%s) %s, %.0f ms; inf_pr per iteration:", k, v0, gg.c_str(),
                 t.stats.iterations, t.stats.final_inf_pr, fg.c_str(), ok ? "ok" : "REJECT", t.stats.solve_ms);
     for (const auto& it : t.stats.per_iteration) std::printf(" %.2g", it.inf_pr);

@@ -97,6 +97,19 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
     task = initializer_->prepare(task, goal);
     problem = std::make_unique<planner::TrajectoryProblem>(model_, params_, task);
     x0 = initializer_->guess(*problem, prev, t_next);
+    // After a rejection the plan in force is a cycle older than the task: its overlap is shorter
+    // and its prediction staler, and in real time rejections cascaded (guesses 100-1000x worse
+    // each cycle until the plan ran out). The rejected best iterate started from a newer state;
+    // whichever guess is closer to feasible (by the acceptance measure) is refined.
+    if (prev && last_rejected_ && last_rejected_->covers(t_next) && last_rejected_->t0 > prev->t0) {
+      std::vector<double> x1 = initializer_->guess(*problem, last_rejected_.get(), t_next);
+      const double v0 = problem->relativeViolation(x0.data(), config_.accept_group_limits, config_.accept_max_violation);
+      const double v1 = problem->relativeViolation(x1.data(), config_.accept_group_limits, config_.accept_max_violation);
+      if (v1 < v0) {
+        x0 = std::move(x1);
+        report->guess_from_rejected = true;
+      }
+    }
     report->first_target = predicted;
     report->last_target = predicted;
   } catch (const std::exception& e) {
@@ -106,6 +119,7 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
   }
   report->init_ms = msSince(t_init);
   report->guess_inf_pr = problem->maxViolation(x0.data(), &report->guess_worst_group);
+  report->guess_worst_detail = problem->describeWorstViolation(x0.data());
   report->variables = problem->numVariables();
   report->constraints = problem->numConstraints();
 
@@ -130,19 +144,21 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
   double violation = 0.0;
   const double relative = problem->relativeViolation(r.point.x.data(), config_.accept_group_limits,
                                                      config_.accept_max_violation, &group, &violation);
-  if (!(relative <= 1.0)) {
-    report->reason = "violation " + std::to_string(violation) + " in " + group + " (" +
-                     std::to_string(relative) + " x its limit, " + r.stats.status + ")";
-    return nullptr;
-  }
   auto plan = std::make_shared<MpcPlan>();
   plan->t0 = t_next;
   plan->cycle = k;
   plan->solution = r.solution;
   plan->touchdown_speed = touchdownSpeeds(r.solution);
   plan->start_feet = problem->task().feet;
+  if (!(relative <= 1.0)) {
+    report->reason = "violation " + std::to_string(violation) + " in " + group + " (" +
+                     std::to_string(relative) + " x its limit, " + r.stats.status + ")";
+    last_rejected_ = std::move(plan);
+    return nullptr;
+  }
   report->accepted = true;
   last_point_ = r.point;
+  last_rejected_.reset();
   return plan;
 }
 

@@ -36,6 +36,8 @@ constexpr double kMinRemainingSwing = 0.005;  // s: a swing this close to touchd
 // its landing: no lift at all, the foot dragged over the ground without support (seen in real
 // time, where a lift-off at its lower bound fell on the next plan's start).
 constexpr double kMinElapsedSwing = 0.005;
+constexpr double kMaxExtrapolatedAcc = 6.0;      // m/s^2
+constexpr double kMaxExtrapolatedAngAcc = 10.0;  // rad/s^2
 
 }  // namespace
 
@@ -231,11 +233,14 @@ std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, co
                 x[static_cast<size_t>(L.baseVar(k, comp + 2))]);
   };
   // Nodes 1.. that the previous plan covers: its values (node 0 is the initial state itself).
+  // Not its final node: nothing bounds the acceleration at the end of its last polynomial (seen:
+  // continued from there, the guess's base rose 0.4 m over the last 0.1 s, and feet ended out of
+  // their range of motion: guess violations of 20-250).
   int last = 0;
   PlanSample at_last = prev->solution.sample(shift);
   for (int k = 1; k < L.num_base_nodes; ++k) {
     const double tau = shift + k * dt;
-    if (tau > prev->solution.horizon() + 1e-9) break;
+    if (tau > prev->solution.horizon() - 0.5 * dt) break;
     const PlanSample s = prev->solution.sample(tau);
     Vec3 e = s.base_euler;
     e[2] = yaw0 + wrapAngle(e[2] - yaw0);
@@ -254,9 +259,13 @@ std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, co
   if (last > 0 && last < N) {
     const Vec3 r0 = get(last, planner::base_var::kPos), v0 = get(last, planner::base_var::kVel);
     const Vec3 e0 = get(last, planner::base_var::kEuler), ed0 = get(last, planner::base_var::kEulerRate);
-    const Vec3 a0 = at_last.base_linear_acceleration;
+    // Bounded: a trot's base accelerates by a few m/s^2; the previous plan's last polynomials
+    // are only loosely held by its constraints and carried 10-80 m/s^2 into the extrapolation.
+    auto bounded = [](const Vec3& a, double limit) { return a.norm() > limit ? Vec3(a * (limit / a.norm())) : a; };
+    const Vec3 a0 = bounded(at_last.base_linear_acceleration, kMaxExtrapolatedAcc);
     const Eigen::Matrix3d M = planner::euler::rateMatrix<double>(e0);
-    const Vec3 edd0 = M.lu().solve(at_last.base_angular_acceleration - planner::euler::rateMatrixDot<double>(e0, ed0) * ed0);
+    const Vec3 edd0 = bounded(M.lu().solve(at_last.base_angular_acceleration - planner::euler::rateMatrixDot<double>(e0, ed0) * ed0),
+                              kMaxExtrapolatedAngAcc);
     const double S = (N - last) * dt;
     const double lambda = std::min(1.0, (S / 0.5) * (S / 0.5));
     const Vec3 r_extra = r0 + v0 * S + 0.5 * a0 * S * S, e_extra = e0 + ed0 * S + 0.5 * edd0 * S * S;
@@ -271,6 +280,7 @@ std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, co
   }
   // Feet whose current stance is the previous plan's first stance keep that plan's lift-off,
   // swing (duration, apex) and landing: the overlapping part of the solution, reused.
+  std::array<bool, kNumFeet> reused{};
   for (int i = 0; i < kNumFeet; ++i) {
     const planner::FootLayout& f = L.feet[static_cast<size_t>(i)];
     if (f.starts_in_swing) continue;
@@ -279,6 +289,7 @@ std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, co
     double* b = x.data() + f.offset;
     const double st1 = sp.lift_off - shift - f.t_start, sw = sp.touchdown - sp.lift_off;
     if (!(st1 > 0.0) || sp.touchdown - shift >= L.horizon) continue;
+    reused[static_cast<size_t>(i)] = true;
     b[planner::foot_var::kStance1Duration] = st1;
     b[planner::foot_var::kSwingDuration] = sw;
     const PlanSample apex = prev->solution.sample(sp.lift_off + 0.5 * sw);
@@ -288,6 +299,42 @@ std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, co
     const planner::FootLayout& pf = prev->solution.layout().feet[static_cast<size_t>(i)];
     b[planner::foot_var::kTouchdownVz] = pv[static_cast<size_t>(pf.offset + planner::foot_var::kTouchdownVz)];
     for (int d = 0; d < 3; ++d) b[planner::foot_var::kStance2Pos + d] = sp.stance2[d];
+  }
+  // The other feet's new footholds: the naive guess put them at nominal under its straight line
+  // to the goal, not under this base. Where the two differ (the base continues the previous
+  // plan's motion) the hind feet ended outside their range of motion at the horizon's end (guess
+  // violations of 10-2000 there, in real time and lockstep alike). Re-placed under this base.
+  const terrain::Terrain& ter = *L.terrain;
+  auto baseAt = [&](double t) {
+    const double u = std::clamp(t / dt, 0.0, static_cast<double>(N));
+    const int k = std::min(static_cast<int>(std::floor(u)), N - 1);
+    const double w = u - k;
+    const Vec3 r = (1.0 - w) * get(k, planner::base_var::kPos) + w * get(k + 1, planner::base_var::kPos);
+    const double yaw = (1.0 - w) * get(k, planner::base_var::kEuler).z() + w * get(k + 1, planner::base_var::kEuler).z();
+    return std::make_pair(r, yaw);
+  };
+  for (int i = 0; i < kNumFeet; ++i) {
+    if (reused[static_cast<size_t>(i)]) continue;
+    const planner::FootLayout& f = L.feet[static_cast<size_t>(i)];
+    double* b = x.data() + f.offset;
+    const double t_td = f.t_start + b[planner::foot_var::kStance1Duration] + b[planner::foot_var::kSwingDuration];
+    if (!(t_td < L.horizon)) continue;
+    const auto [r, yaw] = baseAt(0.5 * (t_td + L.horizon));
+    const Eigen::Vector2d nx = Eigen::Rotation2Dd(yaw) * Eigen::Vector2d(L.model.nominal_foot[i].x(), L.model.nominal_foot[i].y());
+    const Vec3 P2(r.x() + nx.x(), r.y() + nx.y(), ter.height(r.x() + nx.x(), r.y() + nx.y()) + L.model.foot_radius);
+    const Vec3 P1(b[planner::foot_var::kStance1Pos], b[planner::foot_var::kStance1Pos + 1], b[planner::foot_var::kStance1Pos + 2]);
+    const Vec3 apex_old(b[planner::foot_var::kApexPos], b[planner::foot_var::kApexPos + 1], b[planner::foot_var::kApexPos + 2]);
+    const Vec3 P2_old(b[planner::foot_var::kStance2Pos], b[planner::foot_var::kStance2Pos + 1], b[planner::foot_var::kStance2Pos + 2]);
+    // Same apex height above the footholds as the naive guess gave; centred between them.
+    Vec3 apex = 0.5 * (P1 + P2);
+    apex.z() = std::max(P1.z(), P2.z()) + (apex_old.z() - std::max(P1.z(), P2_old.z()));
+    const Vec3 va = 1.5 * (P2 - P1) / b[planner::foot_var::kSwingDuration];
+    for (int d = 0; d < 3; ++d) {
+      b[planner::foot_var::kStance2Pos + d] = P2[d];
+      b[planner::foot_var::kApexPos + d] = apex[d];
+    }
+    b[planner::foot_var::kApexVelXY] = va.x();
+    b[planner::foot_var::kApexVelXY + 1] = va.y();
   }
   // Forces where the previous plan covers them: its force (and rate) at each force node's time,
   // so the reused base accelerations come with the forces that made them.

@@ -1,6 +1,7 @@
 #include <stride/planner/problem.hpp>
 
 #include <stride/planner/euler.hpp>
+#include <stride/planner/solution.hpp>
 
 #include <Eigen/LU>
 #include <unsupported/Eigen/AutoDiff>
@@ -715,6 +716,44 @@ double TrajectoryProblem::maxViolation(const double* x, std::string* group) cons
       if (worst_row >= gr.begin && worst_row < gr.begin + gr.count) *group = gr.name;
   }
   return worst;
+}
+
+std::string TrajectoryProblem::describeWorstViolation(const double* x) const {
+  std::vector<double> g(num_rows_);
+  constraints(x, g.data());
+  double worst = 0.0;
+  int worst_row = -1;
+  for (int r = 0; r < num_rows_; ++r) {
+    const double v = std::max({impl_->g_lo[r] - g[r], g[r] - impl_->g_hi[r], 0.0});
+    if (v > worst) {
+      worst = v;
+      worst_row = r;
+    }
+  }
+  if (worst_row < 0) return "feasible";
+  std::string name = "?";
+  int offset = 0;
+  for (const auto& gr : groups_)
+    if (worst_row >= gr.begin && worst_row < gr.begin + gr.count) {
+      name = gr.name;
+      offset = worst_row - gr.begin;
+    }
+  char buf[160];
+  if (name == "range_of_motion" && offset < static_cast<int>(impl_->rom.size())) {
+    const auto& smp = impl_->rom[static_cast<size_t>(offset)];
+    // The foot's offset from its nominal place, base frame (what the superquadric bounds).
+    const Solution sol(layout_, std::vector<double>(x, x + layout_->num_variables));
+    const PlanSample ps = sol.sample(smp.t);
+    const Vec3 u = euler::rotation<double>(ps.base_euler).transpose() * (ps.foot_position[smp.foot] - ps.base_position) -
+                   layout_->model.nominal_foot[smp.foot];
+    const Vec3& pf = ps.foot_position[smp.foot];
+    std::snprintf(buf, sizeof buf, "%s %s t=%.3f s: %.4g, offset (%.3f %.3f %.3f) m; foot (%.3f %.3f %.3f) %s, base (%.3f %.3f %.3f)",
+                  name.c_str(), kFootNames[smp.foot], smp.t, worst, u.x(), u.y(), u.z(), pf.x(), pf.y(), pf.z(),
+                  ps.contact[smp.foot] ? "stance" : "swing", ps.base_position.x(), ps.base_position.y(), ps.base_position.z());
+  } else {
+    std::snprintf(buf, sizeof buf, "%s row %d: %.4g", name.c_str(), offset, worst);
+  }
+  return buf;
 }
 
 double TrajectoryProblem::relativeViolation(const double* x, const std::vector<std::pair<std::string, double>>& group_limits,

@@ -64,12 +64,15 @@ void StateHistory::stop() {
 
 // Measurements for the in-solver updates. Lockstep: iteration i reads the state at the fixed sim
 // time t_k + (i + 1) * period / (N + 2), rounded to the control tick (so it never reaches t_{k+1},
-// which the WBC does not pass before this cycle ends). Real time: the newest state.
+// which the WBC does not pass before this cycle ends). Real time: the newest state, until
+// refresh_until (runtime clock, s): the iterations after it converge onto a target that no longer
+// moves, so a solve cut at its wall-time limit does not end on a target it has not caught up with.
 class MpcRuntime::Updates final : public mpc::MeasurementSource {
  public:
-  Updates(MpcRuntime* rt, double t_k) : rt_(rt), t_k_(t_k) {}
+  Updates(MpcRuntime* rt, double t_k, double refresh_until) : rt_(rt), t_k_(t_k), refresh_until_(refresh_until) {}
   bool measurementForIteration(int iteration, mpc::Measurement* m) override {
     wbc::WbcState s;
+    if (!rt_->config_.lockstep && toSeconds(rt_->clock_->now()) > refresh_until_) return false;
     if (rt_->config_.lockstep) {
       const double T = rt_->period(), tick = 0.0025;
       const int N = rt_->config_.mpc.solver.max_iterations;
@@ -86,6 +89,7 @@ class MpcRuntime::Updates final : public mpc::MeasurementSource {
  private:
   MpcRuntime* rt_;
   double t_k_;
+  double refresh_until_;
 };
 
 MpcRuntime::MpcRuntime(const MpcRuntimeConfig& config, const robot::RobotDescription& robot, mpc::MpcController* controller,
@@ -140,7 +144,6 @@ void MpcRuntime::release(Nanos t_k_ns) {
     }
   }
   if (have_state) {
-    Updates updates(this, t_k);
     bool forced = false;
     for (const ForcedSolverFailure& f : config_.forced_failures)
       forced |= t_k >= f.at_s - 1e-9 && t_k < f.at_s + f.cycles * period() - 1e-9;
@@ -150,11 +153,12 @@ void MpcRuntime::release(Nanos t_k_ns) {
       report.reason = "forced solver failure (fault injection)";
     } else {
       // Real time: the solve returns its best iterate before the plan is due; lockstep: caps only.
-      const double to_start = t_next - toSeconds(clock_->now());
-      controller_->setWallTimeLimit(
-          config_.lockstep ? 0.0
-                           : std::max(1e-3, std::min(to_start - config_.deadline_margin_s,
-                                                     config_.solve_budget_fraction * (t_next - t_k))));
+      const double solve_start = toSeconds(clock_->now());
+      const double wall_limit = config_.lockstep ? 0.0
+                                                 : std::max(1e-3, std::min(t_next - solve_start - config_.deadline_margin_s,
+                                                                           config_.solve_budget_fraction * (t_next - t_k)));
+      controller_->setWallTimeLimit(wall_limit);
+      Updates updates(this, t_k, solve_start + config_.refresh_budget_fraction * wall_limit);
       plan = controller_->cycle(k_, t_next, now, &updates, goal, terrain_(t_k), current_.get(), &report);
     }
     MpcCycleRecord rec;

@@ -272,12 +272,13 @@ void WalkingStack::onCycle(const mpc::CycleReport& r, const mpc::MpcPlan* plan) 
     // How far the in-solver refreshes moved the initial-state target during the solve.
     const double moved_pos = (r.last_target.position - r.first_target.position).norm();
     const double moved_vel = (r.last_target.linear_velocity - r.first_target.linear_velocity).norm();
-    char row[512];
-    std::snprintf(row, sizeof row, "%lld,%.4f,%d,%d,%d,%.2f,%.2f,%.4g,%s,%.4g,%s,%d,%.4g,%.4g,\"%s\",\"%s\"",
+    char row[768];
+    std::snprintf(row, sizeof row, "%lld,%.4f,%d,%d,%d,%.2f,%.2f,%.4g,%s,%d,%.4g,%s,%d,%.4g,%.4g,\"%s\",\"%s\",\"%s\"",
                   static_cast<long long>(r.cycle), r.t_next, r.accepted ? 1 : 0, r.stats.iterations,
                   r.stats.returned_iteration, r.init_ms, r.stats.solve_ms, r.guess_inf_pr, r.guess_worst_group.c_str(),
+                  r.guess_from_rejected ? 1 : 0,
                   r.stats.final_inf_pr, r.stats.worst_group.c_str(), r.target_updates, moved_pos, moved_vel,
-                  r.stats.status.c_str(), r.reason.c_str());
+                  r.stats.status.c_str(), r.reason.c_str(), r.guess_worst_detail.c_str());
     cycle_rows_.emplace_back(row);
   }
   for (size_t i = 0; i < r.stats.per_iteration.size(); ++i)
@@ -307,8 +308,8 @@ void WalkingStack::stop() {
   }
   if (!options_.cycle_csv.empty()) {
     std::ofstream out(options_.cycle_csv);
-    out << "cycle,t_next,accepted,iterations,returned_iteration,init_ms,solve_ms,guess_inf_pr,guess_worst_group,"
-           "final_inf_pr,worst_group,target_updates,target_moved_m,target_moved_mps,status,reason\n";
+    out << "cycle,t_next,accepted,iterations,returned_iteration,init_ms,solve_ms,guess_inf_pr,guess_worst_group,guess_from_rejected,"
+           "final_inf_pr,worst_group,target_updates,target_moved_m,target_moved_mps,status,reason,guess_worst\n";
     for (const auto& row : cycle_rows_) out << row << "\n";
   }
 }

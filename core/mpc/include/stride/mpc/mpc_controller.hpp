@@ -86,6 +86,8 @@ struct CycleReport {
   double init_ms = 0.0;
   double guess_inf_pr = 0.0;      // the initial guess's worst violation, and where
   std::string guess_worst_group;
+  std::string guess_worst_detail;    // describeWorstViolation of the guess
+  bool guess_from_rejected = false;  // the guess continued the last rejected cycle's best iterate
   int target_updates = 0;
   planner::BaseState first_target, last_target;
   int variables = 0, constraints = 0;
@@ -118,6 +120,9 @@ class MpcController {
   std::unique_ptr<CycleInitializer> initializer_;
   double wall_limit_s_ = 0.0;
   planner::PrimalDual last_point_;  // of the last accepted plan (constant-size problem: same dimensions)
+  // The best iterate of the last cycle when it was rejected: the plan in force stays the older
+  // one, but this started from a newer state, so the next guess may build on it instead.
+  std::shared_ptr<const MpcPlan> last_rejected_;
 };
 
 }  // namespace stride::mpc

@@ -3,8 +3,9 @@
 # driver would be) and stride_onboard --gait trot
 # on the steady clock (SCHED_FIFO, WBC pinned to one CPU, MPC to the other), lcm-logger recording
 # everything, then stride_audit of the log. --hog adds a busy loop on the MPC's CPU (the core the
-# WBC is not on). All LCM stays in a private network namespace. The robot trots the 3 m of
-# flat_goal_3m and then keeps trotting in place (--no-stop-at-goal), so the MPC works all 60 s.
+# WBC is not on). All LCM stays in a private network namespace. The robot trots straight ahead
+# for the whole run (scenarios/realtime_audit.yaml: the goal is beyond 60 s of trotting), so the
+# MPC plans a moving robot all along; --no-stop-at-goal keeps a shorter scenario trotting in place.
 #
 #   tools/audit/realtime_trot.sh [--hog] [--duration S] [--out DIR] [--build DIR] [--scenario FILE] [--no-pin-mpc]
 #                                [--onboard-args "ARGS"]   (e.g. "--solver-csv /tmp/s.csv")
@@ -21,7 +22,7 @@ duration=60
 hog=0
 pin_mpc=1
 onboard_args=""
-scenario="$root/scenarios/flat_goal_3m.yaml"
+scenario="$root/scenarios/realtime_audit.yaml"
 while [ $# -gt 0 ]; do
   case "$1" in
     --hog) hog=1 ;;
@@ -46,6 +47,9 @@ exec unshare -n bash -c '
   build="$1"; out="$2"; duration="$3"; hog="$4"; scenario="$5"; wbc_cpu="$6"; other_cpu="$7"; pin_mpc="$9"; onboard_args="${10}"
   mpc_pin=()
   [ "$pin_mpc" = 1 ] && mpc_pin=(--mpc-cpu "$other_cpu")
+  # The simulator stands in for the robot: on the WBC'"'"'s CPU (under the WBC'"'"'s priority) its depth
+  # ray casting (tens of ms per frame at SCHED_FIFO 70) cannot preempt the MPC on the other one.
+  sim_cpu="$wbc_cpu"
   ip link set lo up
   ip route add 224.0.0.0/4 dev lo
   url="udpm://239.255.76.67:7667?ttl=0"
@@ -60,7 +64,7 @@ exec unshare -n bash -c '
       --stream-end-timeout-s 0.5 --lcm-url "$url" --wbc-cpu "$wbc_cpu" "${mpc_pin[@]}" --no-stop-at-goal $onboard_args \
       > "$out/onboard.out" 2> "$out/onboard.err" & onboard=$!
   sleep 0.5
-  "$build/bin/stride_sim" --scenario "$scenario" --mode realtime --duration "$duration" --lcm-url "$url" \
+  taskset -c "$sim_cpu" "$build/bin/stride_sim" --scenario "$scenario" --mode realtime --duration "$duration" --lcm-url "$url" \
       --rt-priority 70 \
       > "$out/sim.out" 2> "$out/sim.err"
   wait $onboard || true

@@ -64,9 +64,10 @@ void StateHistory::stop() {
 
 // Measurements for the in-solver updates. Lockstep: iteration i reads the state at the fixed sim
 // time t_k + (i + 1) * period / (N + 2), rounded to the control tick (so it never reaches t_{k+1},
-// which the WBC does not pass before this cycle ends). Real time: the newest state, until
-// refresh_until (runtime clock, s): the iterations after it converge onto a target that no longer
-// moves, so a solve cut at its wall-time limit does not end on a target it has not caught up with.
+// which the WBC does not pass before this cycle ends). Real time: the newest state. Both stop
+// refreshing after refresh_budget_fraction of the solve (real time: of its wall-time limit,
+// lockstep: of its iterations): the last iterations converge onto a target that no longer moves,
+// so a capped solve does not end on a target it has not caught up with.
 class MpcRuntime::Updates final : public mpc::MeasurementSource {
  public:
   Updates(MpcRuntime* rt, double t_k, double refresh_until) : rt_(rt), t_k_(t_k), refresh_until_(refresh_until) {}
@@ -76,6 +77,8 @@ class MpcRuntime::Updates final : public mpc::MeasurementSource {
     if (rt_->config_.lockstep) {
       const double T = rt_->period(), tick = 0.0025;
       const int N = rt_->config_.mpc.solver.max_iterations;
+      // The same share of the solve as in real time, counted in iterations.
+      if (iteration >= static_cast<int>(std::ceil(rt_->config_.refresh_budget_fraction * N))) return false;
       double t = t_k_ + (iteration + 1) * T / (N + 2);
       t = std::min(std::round(t / tick) * tick, t_k_ + T - tick);
       if (!rt_->history_->waitFor(t) || !rt_->history_->at(t, &s)) return false;

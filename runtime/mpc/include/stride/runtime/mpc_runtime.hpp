@@ -76,8 +76,9 @@ struct MpcRuntimeConfig {
   // each second by default), which then stalls every RT thread, the WBC included (seen here:
   // WBC ticks of 12-32 ms, "sched: RT throttling activated").
   double solve_budget_fraction = 0.6;
-  // Real time: in-solver target refreshes stop after this share of the solve's wall-time limit
-  // (the cut-off solves had ended 1.2-4x over the initial-state limit on a target still moving).
+  // In-solver target refreshes stop after this share of the solve (real time: of its wall-time
+  // limit; lockstep: of its iterations): capped solves had ended 1.2-4x over the initial-state
+  // limit on a target still moving.
   double refresh_budget_fraction = 0.7;
   mpc::MpcConfig mpc;
   std::vector<ForcedSolverFailure> forced_failures;

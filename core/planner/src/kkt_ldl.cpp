@@ -615,23 +615,27 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
   std::vector<double> uv(static_cast<size_t>(nu), 0.0);
   for (Int t = 0; t < nz; ++t)
     if (trip_uniq[t] >= 0) uv[trip_uniq[t]] += vals[t];
-  // Symmetric equilibration (Ruiz, max norm): every row of diag(S) A diag(S) gets its largest
-  // entry near 1. The barrier terms span many orders of magnitude near convergence; scaling keeps
-  // the pivot test meaningful.
-  std::vector<double> rowmax(static_cast<size_t>(n));
-  for (Int j = 0; j < n; ++j) S[j] = 1.0;
-  for (int pass = 0; pass < 4; ++pass) {
-    std::fill(rowmax.begin(), rowmax.end(), 0.0);
-    for (Int u = 0; u < nu; ++u) {
-      const Int r = uniq_row[u], c = uniq_col[u];
-      const double a = std::abs(uv[u]) * (S[r] * S[c]);
+  // Symmetric scaling S_j = 1 / sqrt(max_i |a_ij|) (one Ruiz pass): every entry of diag(S) A
+  // diag(S) is at most 1 (|a_ij| <= sqrt(m_i m_j)). The barrier terms span many orders of
+  // magnitude near convergence; the scaling keeps the pivot test meaningful. Without pivoting the
+  // factorization is otherwise scale-invariant: more passes (4 before) changed no pivot sign and
+  // cost ~0.7 M instructions per factorization. The unique entries come sorted by column, so a
+  // column's maximum stays in a register and only the row maxima go through memory.
+  std::vector<double> rowmax(static_cast<size_t>(n), 0.0);
+  for (Int u = 0; u < nu;) {
+    const Int c = uniq_col[u];
+    double cmax = rowmax[c];
+    for (; u < nu && uniq_col[u] == c; ++u) {
+      const double a = std::abs(uv[u]);
+      const Int r = uniq_row[u];
       rowmax[r] = std::max(rowmax[r], a);
-      rowmax[c] = std::max(rowmax[c], a);
+      cmax = std::max(cmax, a);
     }
-    for (Int j = 0; j < n; ++j) {
-      const double m = rowmax[j];
-      S[j] *= m > 0.0 && std::isfinite(m) ? 1.0 / std::sqrt(m) : 1.0;
-    }
+    rowmax[c] = cmax;
+  }
+  for (Int j = 0; j < n; ++j) {
+    const double m = rowmax[j];
+    S[j] = m > 0.0 && std::isfinite(m) ? 1.0 / std::sqrt(m) : 1.0;
   }
   // Blocks: lower parts zero (the upper part of a diagonal block is never read), then A.
   // magnitude[i]: of the terms that make pivot i, so a pivot lost in their rounding counts as zero.

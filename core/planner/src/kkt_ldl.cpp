@@ -30,6 +30,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <vector>
 
@@ -515,9 +516,11 @@ bool blobValid(const Int* IW, Int liw, const Int* IKEEP, Int n, Int nz) {
   return IW[kToken] == blobToken(n, nz, IW[kSize]);
 }
 
-// The dense kernels (most of the time). Cloned for AVX2/FMA, chosen at load time; the default
-// clone runs anywhere.
-#define STRIDE_KKT_KERNEL __attribute__((target_clones("arch=haswell", "default")))
+// The dense kernels (most of the time). Cloned for x86-64-v3 (AVX2/FMA), chosen at load time by
+// the CPU's features; the default clone runs anywhere. Not "arch=haswell": GCC dispatches that
+// clone on the CPU model being Haswell exactly, so this machine's Xeon (and any newer CPU) ran
+// the SSE2 default, while valgrind's emulated CPU took the Haswell clone.
+#define STRIDE_KKT_KERNEL __attribute__((target_clones("arch=x86-64-v3", "default")))
 
 // dst[i] -= sum_j coef[j] * src[j * ld + i], i < len, j < ncols; eight columns per pass over dst.
 STRIDE_KKT_KERNEL void subtractColumns(double* __restrict dst, Int len, const double* __restrict src, Int ld,
@@ -592,6 +595,85 @@ STRIDE_KKT_KERNEL void transposedProduct(double* __restrict out, Int len, const 
   }
 }
 
+// d_q[i] -= sum_j src[j * ld + i] * coef[q * ncols + j] for the four columns q < 4, i < len: a
+// register-blocked rank-ncols update (8 x 4 and 4 x 4 tiles), each source element loaded once
+// for four products rather than once per product.
+typedef double V4 __attribute__((vector_size(32)));
+// Unaligned 4-double loads and stores (macros: a function returning V4 would change the ABI of the
+// default clone).
+#define STRIDE_LOAD4(v, p) std::memcpy(&(v), (p), sizeof(V4))
+#define STRIDE_SUB_STORE4(p, acc)      \
+  do {                                 \
+    V4 t_;                             \
+    std::memcpy(&t_, (p), sizeof(V4)); \
+    t_ -= (acc);                       \
+    std::memcpy((p), &t_, sizeof(V4)); \
+  } while (0)
+STRIDE_KKT_KERNEL void subtractProducts4(double* __restrict d0, double* __restrict d1, double* __restrict d2,
+                                         double* __restrict d3, Int len, const double* __restrict src, Int ld,
+                                         const double* __restrict coef, Int ncols) {
+  const double* c0 = coef;
+  const double* c1 = coef + ncols;
+  const double* c2 = coef + 2 * ncols;
+  const double* c3 = coef + 3 * ncols;
+  Int i = 0;
+  for (; i + 8 <= len; i += 8) {
+    V4 a0 = {0, 0, 0, 0}, a1 = a0, b0 = a0, b1 = a0, e0 = a0, e1 = a0, g0 = a0, g1 = a0;
+    for (Int j = 0; j < ncols; ++j) {
+      const double* s = src + static_cast<size_t>(j) * ld + i;
+      V4 x0, x1;
+      STRIDE_LOAD4(x0, s);
+      STRIDE_LOAD4(x1, s + 4);
+      const double w0 = c0[j], w1 = c1[j], w2 = c2[j], w3 = c3[j];
+      a0 += x0 * w0;
+      a1 += x1 * w0;
+      b0 += x0 * w1;
+      b1 += x1 * w1;
+      e0 += x0 * w2;
+      e1 += x1 * w2;
+      g0 += x0 * w3;
+      g1 += x1 * w3;
+    }
+    STRIDE_SUB_STORE4(d0 + i, a0);
+    STRIDE_SUB_STORE4(d0 + i + 4, a1);
+    STRIDE_SUB_STORE4(d1 + i, b0);
+    STRIDE_SUB_STORE4(d1 + i + 4, b1);
+    STRIDE_SUB_STORE4(d2 + i, e0);
+    STRIDE_SUB_STORE4(d2 + i + 4, e1);
+    STRIDE_SUB_STORE4(d3 + i, g0);
+    STRIDE_SUB_STORE4(d3 + i + 4, g1);
+  }
+  for (; i + 4 <= len; i += 4) {
+    V4 a0 = {0, 0, 0, 0}, b0 = a0, e0 = a0, g0 = a0;
+    for (Int j = 0; j < ncols; ++j) {
+      V4 x0;
+      STRIDE_LOAD4(x0, src + static_cast<size_t>(j) * ld + i);
+      a0 += x0 * c0[j];
+      b0 += x0 * c1[j];
+      e0 += x0 * c2[j];
+      g0 += x0 * c3[j];
+    }
+    STRIDE_SUB_STORE4(d0 + i, a0);
+    STRIDE_SUB_STORE4(d1 + i, b0);
+    STRIDE_SUB_STORE4(d2 + i, e0);
+    STRIDE_SUB_STORE4(d3 + i, g0);
+  }
+  for (; i < len; ++i) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    for (Int j = 0; j < ncols; ++j) {
+      const double x = src[static_cast<size_t>(j) * ld + i];
+      s0 += x * c0[j];
+      s1 += x * c1[j];
+      s2 += x * c2[j];
+      s3 += x * c3[j];
+    }
+    d0[i] -= s0;
+    d1[i] -= s1;
+    d2[i] -= s2;
+    d3[i] -= s3;
+  }
+}
+
 enum class Numeric { kOk, kZeroPivot };
 
 // Supernodal LDL^T without pivoting over the supernodes of `blob`, right-looking: a factored
@@ -653,8 +735,8 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
   }
   const double tiny = 1e-14;  // the matrix is equilibrated: entries at most ~1
   // Scratch, not initialized: every entry is written before it is read.
-  const std::unique_ptr<double[]> update(new double[static_cast<size_t>(blob[kMaxUpdate]) + 1]);
-  const std::unique_ptr<double[]> coef(new double[static_cast<size_t>(blob[kMaxFront]) + 1]);
+  const std::unique_ptr<double[]> update(new double[4 * (static_cast<size_t>(blob[kMaxUpdate]) + 1)]);
+  const std::unique_ptr<double[]> coef(new double[4 * (static_cast<size_t>(blob[kMaxFront]) + 1)]);
   *negative = 0;
   for (Int s = 0; s < ns; ++s) {
     const Int f = first[s], k = first[s + 1] - f, m = row_ptr[s + 1] - row_ptr[s], mu = m - k;
@@ -708,8 +790,9 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
       }
       continue;
     }
-    // The update -L21 D L21^T, column by column: straight into the target block where the
-    // column's rows are a run of the target's rows, else through one column of scratch.
+    // The update -L21 D L21^T, four target columns at a time (subtractProducts4), then column by
+    // column: straight into the target block where the rows are a run of the target's rows, else
+    // through scratch columns.
     double* col = update.get();
     for (Int r = run_ptr[s]; r < run_ptr[s + 1]; ++r) {
       const Int t = runs[4 * r], b = runs[4 * r + 1], e = runs[4 * r + 2];
@@ -717,7 +800,39 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
       const Int mt = row_ptr[t + 1] - row_ptr[t], ft = first[t];
       double* Bt = Lx + lx_ptr[t];
       const bool run_of_rows = rr[mu - 1 - b] - rr[0] == mu - 1 - b;
-      for (Int jj = b; jj < e; ++jj) {
+      Int jj = b;
+      for (; jj + 4 <= e; jj += 4) {
+        double* c4 = coef.get();
+        for (Int q = 0; q < 4; ++q)
+          for (Int j = 0; j < k; ++j) c4[q * k + j] = B[static_cast<size_t>(j) * m + k + jj + q] * D[f + j];
+        double* dst[4];
+        for (Int q = 0; q < 4; ++q) dst[q] = Bt + static_cast<size_t>(R[k + jj + q] - ft) * mt;
+        const Int* rj = rr + (jj - b);
+        const Int len = mu - jj;  // rows jj.. of the update; column jj + q takes rows jj + q..
+        const double* src = B + k + jj;
+        // The 3 x 3 upper corner: row i < 3 belongs to the columns q <= i only.
+        for (Int i = 0; i < 3; ++i)
+          for (Int q = 0; q <= i; ++q) {
+            double sum = 0.0;
+            for (Int j = 0; j < k; ++j) sum += src[static_cast<size_t>(j) * m + i] * c4[q * k + j];
+            dst[q][rj[i]] -= sum;
+          }
+        if (len <= 3) continue;
+        if (run_of_rows) {
+          const Int p = rj[3];
+          subtractProducts4(dst[0] + p, dst[1] + p, dst[2] + p, dst[3] + p, len - 3, src + 3, m, c4, k);
+        } else {
+          const Int l3 = len - 3;
+          std::fill(col, col + 4 * static_cast<size_t>(l3), 0.0);
+          subtractProducts4(col, col + l3, col + 2 * l3, col + 3 * l3, l3, src + 3, m, c4, k);
+          for (Int q = 0; q < 4; ++q) {
+            const double* cq = col + static_cast<size_t>(q) * l3;
+            double* dq = dst[q];
+            for (Int i = 0; i < l3; ++i) dq[rj[3 + i]] += cq[i];
+          }
+        }
+      }
+      for (; jj < e; ++jj) {
         for (Int j = 0; j < k; ++j) coef[j] = B[static_cast<size_t>(j) * m + k + jj] * D[f + j];
         double* dst = Bt + static_cast<size_t>(R[k + jj] - ft) * mt;
         const Int* rj = rr + (jj - b);

@@ -211,6 +211,45 @@ TEST(KktLdl, AsksForMoreWorkspaceWhenTheArraysAreTooSmall) {
   EXPECT_EQ(F.info[14], 15);
 }
 
+TEST(KktLdl, ASecondAnalysisOfAPatternReusesTheFirstAndSolvesItsNewValues) {
+  // Every Ipopt solve analyses afresh; the process keeps the symbolic analysis per pattern, so a
+  // second solve's analysis and first factorization take it over (two hits) and must still give
+  // exact solutions and inertia for its own values, even when they are far from the values the
+  // order was made from (the pairing weights a^2 / h change by decades).
+  std::mt19937 rng(23);
+  stride_kkt_ldl_clear_cache();
+  const Triplets T = makeKkt(40, 16, rng, 0.0, false, false);
+  Factor F = factorize(T);
+  ASSERT_EQ(F.info[0], 0);
+  EXPECT_EQ(stride_kkt_ldl_cache_hits(), 0);
+  std::uniform_real_distribution<double> decades(-3.0, 3.0);
+  for (int round = 0; round < 4; ++round) {
+    Triplets V = T;
+    for (size_t k = 0; k < V.a.size(); ++k) V.a[k] *= (round == 0 ? 1.5 : std::pow(10.0, decades(rng)));
+    for (size_t k = 0; k < V.a.size(); ++k)
+      if (V.irn[k] == V.jcn[k] && T.a[k] > 0.0) V.a[k] = std::abs(V.a[k]);  // H stays positive
+    const int hits_before = stride_kkt_ldl_cache_hits();
+    Factor G = factorize(V);
+    ASSERT_EQ(G.info[0], 0) << "round " << round;
+    EXPECT_EQ(stride_kkt_ldl_cache_hits(), hits_before + 2) << "round " << round;
+    const Eigen::MatrixXd K = V.dense();
+    EXPECT_EQ(G.info[14], 16);
+    EXPECT_EQ(G.info[14], negativeEigenvalues(K));
+    const Eigen::VectorXd b = Eigen::VectorXd::Random(V.n);
+    const Eigen::VectorXd x = solveWith(G, V.n, b);
+    EXPECT_LE((K * x - b).norm(), 1e-9 * (K.norm() * x.norm() + b.norm())) << "round " << round;
+  }
+  // Another pattern is analysed from scratch; after clearing, this one is too.
+  const int hits = stride_kkt_ldl_cache_hits();
+  Factor H = factorize(makeKkt(41, 16, rng, 0.0, false, false));
+  EXPECT_EQ(H.info[0], 0);
+  EXPECT_EQ(stride_kkt_ldl_cache_hits(), hits);
+  stride_kkt_ldl_clear_cache();
+  Factor J = factorize(T);
+  EXPECT_EQ(J.info[0], 0);
+  EXPECT_EQ(stride_kkt_ldl_cache_hits(), 0);
+}
+
 TEST(KktLdl, IpoptWithItMatchesMumpsOnThePlannerCases) {
   for (const std::string name : {"trot_1.2s_flat", "trot_step_up_box"}) {
     const auto tf = stride::test::loadCase(name);

@@ -1,12 +1,16 @@
 // stride_bench planner [--case NAME] [--runs N] [--max-iter N] [--lbfgs|--exact-hessian]
 //                      [--linear-solver ldl|mumps] [--param name=value]... [--ipopt name=value]...
-//                      [--cases-dir DIR] [--mpc-defaults] --json
+//                      [--cases-dir DIR] [--mpc-defaults] [--fresh-kkt-analysis] --json
 // Solves each benchmark task from its naive guess N times (a fresh Ipopt application every
 // solve, planner::coldStartOptions(), or SolverOptions{} as the MPC uses with --mpc-defaults) and prints one JSON object per case: wall-time statistics, problem size, iterations,
 // convergence, final cost and primal infeasibility, and physics checks at 10x the constraint rate.
+// The KKT solver keeps its symbolic analysis per pattern within the process (kkt_ldl.hpp), as the
+// MPC's cycles use it: runs after the first of a case reuse it. first_run_ms is the first run's
+// time (analysis included); --fresh-kkt-analysis clears the cache before every run.
 #include "bench.hpp"
 
 #include <stride/init/naive_guess.hpp>
+#include <stride/planner/kkt_ldl.hpp>
 #include <stride/planner/robot_model.hpp>
 #include <stride/planner/solver.hpp>
 #include <stride/tools/task_file.hpp>
@@ -40,6 +44,7 @@ int runPlanner(int argc, char** argv) {
   planner::PlannerParams params;
   planner::SolverOptions base_opt = planner::coldStartOptions();
   bool mpc_defaults = false;
+  bool fresh_kkt_analysis = false;
   std::vector<std::pair<std::string, std::string>> user_ipopt;  // applied after the preset's
   std::string dir = std::string(STRIDE_BENCH_CASES_DIR);
   try {
@@ -62,6 +67,7 @@ int runPlanner(int argc, char** argv) {
       else if (a == "--exact-hessian") base_opt.exact_hessian = true;
       else if (a == "--cases-dir") dir = next();
       else if (a == "--mpc-defaults") mpc_defaults = true;
+      else if (a == "--fresh-kkt-analysis") fresh_kkt_analysis = true;
       else if (a == "--linear-solver") base_opt.linear_solver = next();
       else if (a == "--param") {
         const auto p = kv(next());
@@ -107,6 +113,7 @@ int runPlanner(int argc, char** argv) {
         const std::vector<double> guess = init::naiveGuess(problem);
         const double setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         planner::SolverOptions opt = base_opt;
+        if (fresh_kkt_analysis) stride_kkt_ldl_clear_cache();
         opt.max_iterations = max_iter >= 0 ? max_iter : tf.max_iterations;
         last = planner::solve(problem, guess, opt);
         wall.push_back(last.stats.total_ms);
@@ -131,6 +138,8 @@ int runPlanner(int argc, char** argv) {
       out["median_ms"] = percentile(wall, 0.5);
       out["p99_ms"] = percentile(wall, 0.99);
       out["max_ms"] = *std::max_element(wall.begin(), wall.end());
+      out["first_run_ms"] = wall.front();
+      out["fresh_kkt_analysis"] = fresh_kkt_analysis;
       out["median_cpu_ms"] = percentile(cpu, 0.5);
       out["median_ms_per_iteration"] = percentile(per_iter, 0.5);
       out["variables"] = vars;

@@ -32,6 +32,7 @@
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 namespace {
@@ -719,14 +720,11 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
     const double m = rowmax[j];
     S[j] = m > 0.0 && std::isfinite(m) ? 1.0 / std::sqrt(m) : 1.0;
   }
-  // Blocks: lower parts zero (the upper part of a diagonal block is never read), then A.
+  // Blocks zero (all of them, in one pass: the strict upper part of a diagonal block is never read
+  // but the four-column updates store into it), then A.
   // magnitude[i]: of the terms that make pivot i, so a pivot lost in their rounding counts as zero.
   std::vector<double> magnitude(static_cast<size_t>(n), 0.0);
-  for (Int s = 0; s < ns; ++s) {
-    const Int k = first[s + 1] - first[s], m = row_ptr[s + 1] - row_ptr[s];
-    double* B = Lx + lx_ptr[s];
-    for (Int j = 0; j < k; ++j) std::fill(B + static_cast<size_t>(j) * m + j, B + static_cast<size_t>(j + 1) * m, 0.0);
-  }
+  std::fill(Lx, Lx + lx_ptr[ns], 0.0);
   for (Int u = 0; u < nu; ++u) {
     const Int r = uniq_row[u], c = uniq_col[u];
     const double a = uv[u] * (S[r] * S[c]);
@@ -808,27 +806,21 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
         double* dst[4];
         for (Int q = 0; q < 4; ++q) dst[q] = Bt + static_cast<size_t>(R[k + jj + q] - ft) * mt;
         const Int* rj = rr + (jj - b);
-        const Int len = mu - jj;  // rows jj.. of the update; column jj + q takes rows jj + q..
+        const Int len = mu - jj;  // rows jj.. of the update
         const double* src = B + k + jj;
-        // The 3 x 3 upper corner: row i < 3 belongs to the columns q <= i only.
-        for (Int i = 0; i < 3; ++i)
-          for (Int q = 0; q <= i; ++q) {
-            double sum = 0.0;
-            for (Int j = 0; j < k; ++j) sum += src[static_cast<size_t>(j) * m + i] * c4[q * k + j];
-            dst[q][rj[i]] -= sum;
-          }
-        if (len <= 3) continue;
+        // Column jj + q takes rows jj + q.. only; its rows jj.. jj + q - 1 are columns of t before
+        // it, i.e. the strict upper part of t's diagonal block, which is never read: the whole
+        // 4-column block is computed and stored.
         if (run_of_rows) {
-          const Int p = rj[3];
-          subtractProducts4(dst[0] + p, dst[1] + p, dst[2] + p, dst[3] + p, len - 3, src + 3, m, c4, k);
+          const Int p = rj[0];
+          subtractProducts4(dst[0] + p, dst[1] + p, dst[2] + p, dst[3] + p, len, src, m, c4, k);
         } else {
-          const Int l3 = len - 3;
-          std::fill(col, col + 4 * static_cast<size_t>(l3), 0.0);
-          subtractProducts4(col, col + l3, col + 2 * l3, col + 3 * l3, l3, src + 3, m, c4, k);
+          std::fill(col, col + 4 * static_cast<size_t>(len), 0.0);
+          subtractProducts4(col, col + len, col + 2 * len, col + 3 * len, len, src, m, c4, k);
           for (Int q = 0; q < 4; ++q) {
-            const double* cq = col + static_cast<size_t>(q) * l3;
+            const double* cq = col + static_cast<size_t>(q) * len;
             double* dq = dst[q];
-            for (Int i = 0; i < l3; ++i) dq[rj[3 + i]] += cq[i];
+            for (Int i = q; i < len; ++i) dq[rj[i]] += cq[i];
           }
         }
       }
@@ -861,9 +853,78 @@ std::vector<Int> structuralOrder(const Pattern& P) {
   return orderGroups(P, group, P.n, members);
 }
 
+// Symbolic analyses kept per process, by pattern. Ipopt makes a fresh solver (and analysis) for
+// every solve, but a planner of one layout sends the same KKT pattern every time (the MPC's
+// cycles, the bench's runs): the order and the supernodal structure made from the first values
+// seen for a pattern serve the later solves. They are only an elimination order: when a cached
+// order meets a zero pivot, the factorization makes a fresh one from the current values, as it
+// does within a solve. The analysis costs ~36 M instructions on trot_1.2s_flat's 1021-row system
+// (structural AMD for the sizes, the value-based pairing and AMD, supernodes, fan-out maps),
+// about 10 % of a whole solve.
+struct CachedSymbolic {
+  Int n = 0, nz = 0;
+  std::vector<Int> irn, icn, perm, blob;
+  uint64_t used = 0;
+};
+constexpr size_t kCachedPatterns = 8;
+std::mutex g_cache_mutex;
+std::vector<CachedSymbolic> g_cache;
+uint64_t g_cache_clock = 0;
+int g_cache_hits = 0;
+
+bool samePattern(const CachedSymbolic& c, Int n, Int nz, const Int* irn, const Int* icn) {
+  return c.n == n && c.nz == nz && std::equal(c.irn.begin(), c.irn.end(), irn) && std::equal(c.icn.begin(), c.icn.end(), icn);
+}
+
+// The cached order and symbolic data of a pattern (perm empty: none). With want_perm, only an
+// entry made for that order.
+bool findCached(Int n, Int nz, const Int* irn, const Int* icn, const Int* want_perm, std::vector<Int>* perm,
+                std::vector<Int>* blob) {
+  const std::lock_guard<std::mutex> lock(g_cache_mutex);
+  for (CachedSymbolic& c : g_cache) {
+    if (!samePattern(c, n, nz, irn, icn)) continue;
+    if (want_perm && !std::equal(c.perm.begin(), c.perm.end(), want_perm)) return false;
+    c.used = ++g_cache_clock;
+    ++g_cache_hits;
+    if (perm) *perm = c.perm;
+    if (blob) *blob = c.blob;
+    return true;
+  }
+  return false;
+}
+
+void storeCached(Int n, Int nz, const Int* irn, const Int* icn, const std::vector<Int>& perm, const std::vector<Int>& blob) {
+  const std::lock_guard<std::mutex> lock(g_cache_mutex);
+  CachedSymbolic* slot = nullptr;
+  for (CachedSymbolic& c : g_cache)
+    if (samePattern(c, n, nz, irn, icn)) slot = &c;
+  if (!slot && g_cache.size() < kCachedPatterns) slot = &g_cache.emplace_back();
+  if (!slot)
+    slot = &*std::min_element(g_cache.begin(), g_cache.end(),
+                              [](const CachedSymbolic& a, const CachedSymbolic& b) { return a.used < b.used; });
+  slot->n = n;
+  slot->nz = nz;
+  slot->irn.assign(irn, irn + nz);
+  slot->icn.assign(icn, icn + nz);
+  slot->perm = perm;
+  slot->blob = blob;
+  slot->used = ++g_cache_clock;
+}
+
 }  // namespace
 
 extern "C" {
+
+void stride_kkt_ldl_clear_cache() {
+  const std::lock_guard<std::mutex> lock(g_cache_mutex);
+  g_cache.clear();
+  g_cache_hits = 0;
+}
+
+int stride_kkt_ldl_cache_hits() {
+  const std::lock_guard<std::mutex> lock(g_cache_mutex);
+  return g_cache_hits;
+}
 
 void stride_kkt_ldl_init(Int* icntl, double* cntl) {
   for (int k = 0; k < 30; ++k) icntl[k] = 0;
@@ -875,6 +936,18 @@ void stride_kkt_ldl_analyse(Int* N, Int* NZ, const Int* IRN, const Int* ICN, Int
              Int* NSTEPS, Int* /*IFLAG*/, Int* /*ICNTL*/, double* /*CNTL*/, Int* INFO, double* OPS) {
   for (int k = 0; k < 20; ++k) INFO[k] = 0;
   const Int n = *N;
+  *NSTEPS = std::max<Int>(n, 1);  // Ipopt sizes ma27cd's integer workspace with it (unused)
+  std::vector<Int> cached_perm, cached_blob;
+  if (findCached(n, *NZ, IRN, ICN, nullptr, &cached_perm, &cached_blob)) {
+    // A pattern seen before: its order, and the exact sizes of its factor and symbolic data.
+    std::copy(cached_perm.begin(), cached_perm.end(), IKEEP);
+    IKEEP[n] = kOrderFromValues;
+    IKEEP[n + 1] = 0;  // the symbolic data goes into IW at the first factorization
+    INFO[4] = 2 * n + cached_blob[kLxSize];
+    INFO[5] = cached_blob[kSize];
+    if (OPS) *OPS = static_cast<double>(cached_blob[kLxSize]);
+    return;
+  }
   const Pattern P = buildPattern(n, *NZ, IRN, ICN);
   // Only sizes are needed here (the order used is made from the first values): L's column
   // counts in a structural AMD order.
@@ -896,7 +969,6 @@ void stride_kkt_ldl_analyse(Int* N, Int* NZ, const Int* IRN, const Int* ICN, Int
   const double nd = n, nzd = *NZ;
   INFO[4] = static_cast<Int>(std::min(3.0 * (lnz + nd) + 2.0 * nd, 2e9));  // reals: D, scaling and L
   INFO[5] = static_cast<Int>(std::min(kHeader + 10.0 * nd + 6.0 * (lnz + nd) + 4.0 * nzd, 2e9));  // the symbolic data
-  *NSTEPS = std::max<Int>(n, 1);  // Ipopt sizes ma27cd's integer workspace with it (unused)
   if (OPS) *OPS = ops;
 }
 
@@ -912,17 +984,21 @@ void stride_kkt_ldl_factor(Int* N, Int* NZ, const Int* IRN, const Int* ICN, doub
   const std::vector<double> vals(A, A + nz);  // A is overwritten by the factor
   for (int attempt = 0; attempt < 2; ++attempt) {
     if (!have_symbolic) {
-      const Pattern P = buildPattern(n, nz, IRN, ICN);
-      std::vector<Int> order(IKEEP, IKEEP + n);
-      if (!order_from_values) {
-        std::vector<double> v = scatterValues(P, nz, vals.data());
-        equilibrate(P, &v);
-        order = valueOrder(P, v);
-        order_from_values = true;
-        attempt = 1;  // a fresh order gets no second try
+      std::vector<Int> perm, blob;
+      // The symbolic data of this order, when an earlier solve made it for this pattern.
+      if (!(order_from_values && findCached(n, nz, IRN, ICN, IKEEP, &perm, &blob))) {
+        const Pattern P = buildPattern(n, nz, IRN, ICN);
+        std::vector<Int> order(IKEEP, IKEEP + n);
+        if (!order_from_values) {
+          std::vector<double> v = scatterValues(P, nz, vals.data());
+          equilibrate(P, &v);
+          order = valueOrder(P, v);
+          order_from_values = true;
+          attempt = 1;  // a fresh order gets no second try
+        }
+        blob = buildSymbolic(P, nz, IRN, ICN, order, &perm);
+        storeCached(n, nz, IRN, ICN, perm, blob);
       }
-      std::vector<Int> perm;
-      const std::vector<Int> blob = buildSymbolic(P, nz, IRN, ICN, order, &perm);
       std::copy(perm.begin(), perm.end(), IKEEP);
       IKEEP[n] = kOrderFromValues;
       IKEEP[n + 1] = 0;

@@ -23,4 +23,10 @@ void stride_kkt_ldl_solve(int* n, double* a, int* la, int* iw, int* liw, double*
                           int* nsteps, int* icntl, int* info);
 // A symbol of the library, to find its file (dladdr) for Ipopt's loader.
 int stride_kkt_ldl_marker();
+// The process keeps the symbolic analysis (elimination order, supernodes) of the last 8 patterns
+// it factored: a later analysis of the same pattern (a new Ipopt solve of the same layout) takes
+// them instead of ordering again. Clearing makes the next solves analyse from scratch; hits
+// counts analyses and first factorizations served from it since the last clear.
+void stride_kkt_ldl_clear_cache();
+int stride_kkt_ldl_cache_hits();
 }

@@ -1,6 +1,8 @@
 #pragma once
 // Solving a TrajectoryProblem with Ipopt 3.11. A fresh IpoptApplication is made for every solve,
-// so no state (CPU-time counters, options, scaling) leaks from one solve to the next.
+// so no state (CPU-time counters, options, scaling) leaks from one solve to the next. The one
+// thing the process keeps is the LDL^T's symbolic analysis per KKT pattern (an elimination order
+// and its supernodes, kkt_ldl.hpp): it changes rounding, not the problem or the algorithm.
 //
 // The KKT systems go to the planner's own sparse LDL^T (kkt_ldl.hpp, linear_solver "ldl") by
 // default. Measured on trot_1.2s_flat (0.3 m goal, 356 variables, 417 constraints, 24 iterations
@@ -13,6 +15,24 @@
 // 870 M -> ~460 M per solve (factorization 21.0 -> 7.2 M, back-solve 0.63 -> 0.39 M);
 // coldStartOptions() ~360 M (15 M per iteration: 25 factorizations of ~9 M with the 12 L-BFGS
 // rows, 50 back-solves, ~100 M in Ipopt itself and ~37 M in our evaluations).
+// Session 4, where a coldStartOptions() solve of trot_1.2s_flat goes (callgrind, first solve in
+// a process, 358.9 M instructions before this session's changes): KKT factorizations 65 % (25 of
+// them: the least-squares multipliers' and one per iteration; ~8 M each, of which the 12 dense
+// L-BFGS rows of limited_memory_aug_solver extended add ~23 % of the flops; the first one also
+// made the value-based order and the supernodes, 27 M, after the analysis's structural AMD for
+// the array sizes, 9 M), back-solves 6 % (50), Ipopt copying J and the diagonals into the
+// augmented matrix 5 %, our constraint and Jacobian evaluations 10 % (29 and 25 calls), Ipopt's
+// own vector work, allocations and timers ~13 % (plus ~700 getrusage calls, ~3 % of the wall
+// time). No restoration phase; second-order corrections in iterations 17-21; the L-BFGS update is
+// 2 %. The iterations are spent on primal feasibility: inf_pr (Ipopt's) is 1e-1..1e-2 up to
+// iteration 23 and 6.7e-5 at 24, when inf_du is 3e-4, so no termination tolerance can end the
+// solve earlier at constr_viol_tol 1e-4. Iteration counts are chaotic in rounding here
+// (trot_2.4s_step_0.2m took 99, 77 or 116 iterations with KKT changes that only move rounding;
+// replacing std::pow by products in the superquadric made it miss its 200-iteration cap), so
+// the changes of this session keep the iterates and cut the cost per iteration: kernels that
+// actually run AVX2 on this CPU (the arch=haswell clones had fallen back to SSE2), one
+// equilibration pass, four-column register-blocked updates, and the symbolic analysis reused
+// across solves of one pattern (the bench's runs, the MPC's cycles; first_run_ms in the bench).
 // Earlier levers, measured with MUMPS:
 //  - OpenBLAS cut MUMPS's instructions by 37 %; with ldl it changes nothing measurable.
 //  - Exact Hessian (exact_hessian, tested against finite differences): the Lagrangian is strongly

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <ctime>
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <limits>
 #include <mutex>
@@ -159,6 +160,11 @@ class Tnlp final : public Ipopt::TNLP {
  private:
   // Outside the restoration phase Ipopt's iterate is a dense vector of our variables (no fixed
   // variables are removed here, the gradient-based scaling leaves x unscaled).
+  // With a provider the target may change between iterations, so each iterate is scored when
+  // it comes (against the target of its time; the best so far again when the target moves).
+  // Without one the target is fixed: the iterates are only kept, and scored in the same order
+  // after the solve if it did not converge (scoreKeptIterates), which picks the same iterate
+  // without a constraint evaluation per iteration.
   void recordIfBest(Index iter, const Ipopt::IpoptData& ip_data) {
     const Ipopt::SmartPtr<const Ipopt::IteratesVector> curr = ip_data.curr();
     if (!Ipopt::IsValid(curr)) return;
@@ -169,14 +175,37 @@ class Tnlp final : public Ipopt::TNLP {
       std::fill(scratch_x_.begin(), scratch_x_.end(), dx->Scalar());
     else
       std::copy(dx->Values(), dx->Values() + dx->Dim(), scratch_x_.begin());
-    const double v = score(scratch_x_.data());
+    if (!provider_) {
+      kept_x_.insert(kept_x_.end(), scratch_x_.begin(), scratch_x_.end());
+      kept_iteration_.push_back(iter);
+      return;
+    }
+    consider(iter, scratch_x_);
+  }
+  void consider(Index iter, const std::vector<double>& x) {
+    const double v = score(x.data());
     if (std::isfinite(v) && v < best_violation) {
       best_violation = v;
-      best_x = scratch_x_;
+      best_x = x;
       best_iteration = iter;
     }
   }
-  std::vector<double> scratch_x_;
+  std::vector<double> scratch_x_, kept_x_;
+  std::vector<Index> kept_iteration_;
+
+ public:
+  void scoreKeptIterates() {
+    const size_t n = static_cast<size_t>(problem_.numVariables());
+    for (size_t k = 0; k < kept_iteration_.size(); ++k) {
+      scratch_x_.assign(kept_x_.begin() + static_cast<std::ptrdiff_t>(k * n),
+                        kept_x_.begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
+      consider(kept_iteration_[k], scratch_x_);
+    }
+    kept_x_.clear();
+    kept_iteration_.clear();
+  }
+
+ private:
 
  public:
   // The measure the best iterate is chosen by (see SolverOptions::best_iterate_default_limit).
@@ -350,6 +379,7 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
   const bool ok = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level ||
                   st == Ipopt::Feasible_Point_Found;
   result.stats.converged = ok && result.stats.final_inf_pr <= options.constraint_tolerance;
+  if (!result.stats.converged && options.return_best_iterate) nlp->scoreKeptIterates();
   if (!result.stats.converged && options.return_best_iterate && nlp->best_iteration >= 0 &&
       nlp->best_violation < nlp->score(result.point.x.data())) {
     // An earlier iterate was more feasible than the last one: return it (the status stays

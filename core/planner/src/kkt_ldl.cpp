@@ -30,7 +30,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 namespace {
@@ -515,9 +517,11 @@ bool blobValid(const Int* IW, Int liw, const Int* IKEEP, Int n, Int nz) {
   return IW[kToken] == blobToken(n, nz, IW[kSize]);
 }
 
-// The dense kernels (most of the time). Cloned for AVX2/FMA, chosen at load time; the default
-// clone runs anywhere.
-#define STRIDE_KKT_KERNEL __attribute__((target_clones("arch=haswell", "default")))
+// The dense kernels (most of the time). Cloned for x86-64-v3 (AVX2/FMA), chosen at load time by
+// the CPU's features; the default clone runs anywhere. Not "arch=haswell": GCC dispatches that
+// clone on the CPU model being Haswell exactly, so this machine's Xeon (and any newer CPU) ran
+// the SSE2 default, while valgrind's emulated CPU took the Haswell clone.
+#define STRIDE_KKT_KERNEL __attribute__((target_clones("arch=x86-64-v3", "default")))
 
 // dst[i] -= sum_j coef[j] * src[j * ld + i], i < len, j < ncols; eight columns per pass over dst.
 STRIDE_KKT_KERNEL void subtractColumns(double* __restrict dst, Int len, const double* __restrict src, Int ld,
@@ -592,6 +596,85 @@ STRIDE_KKT_KERNEL void transposedProduct(double* __restrict out, Int len, const 
   }
 }
 
+// d_q[i] -= sum_j src[j * ld + i] * coef[q * ncols + j] for the four columns q < 4, i < len: a
+// register-blocked rank-ncols update (8 x 4 and 4 x 4 tiles), each source element loaded once
+// for four products rather than once per product.
+typedef double V4 __attribute__((vector_size(32)));
+// Unaligned 4-double loads and stores (macros: a function returning V4 would change the ABI of the
+// default clone).
+#define STRIDE_LOAD4(v, p) std::memcpy(&(v), (p), sizeof(V4))
+#define STRIDE_SUB_STORE4(p, acc)      \
+  do {                                 \
+    V4 t_;                             \
+    std::memcpy(&t_, (p), sizeof(V4)); \
+    t_ -= (acc);                       \
+    std::memcpy((p), &t_, sizeof(V4)); \
+  } while (0)
+STRIDE_KKT_KERNEL void subtractProducts4(double* __restrict d0, double* __restrict d1, double* __restrict d2,
+                                         double* __restrict d3, Int len, const double* __restrict src, Int ld,
+                                         const double* __restrict coef, Int ncols) {
+  const double* c0 = coef;
+  const double* c1 = coef + ncols;
+  const double* c2 = coef + 2 * ncols;
+  const double* c3 = coef + 3 * ncols;
+  Int i = 0;
+  for (; i + 8 <= len; i += 8) {
+    V4 a0 = {0, 0, 0, 0}, a1 = a0, b0 = a0, b1 = a0, e0 = a0, e1 = a0, g0 = a0, g1 = a0;
+    for (Int j = 0; j < ncols; ++j) {
+      const double* s = src + static_cast<size_t>(j) * ld + i;
+      V4 x0, x1;
+      STRIDE_LOAD4(x0, s);
+      STRIDE_LOAD4(x1, s + 4);
+      const double w0 = c0[j], w1 = c1[j], w2 = c2[j], w3 = c3[j];
+      a0 += x0 * w0;
+      a1 += x1 * w0;
+      b0 += x0 * w1;
+      b1 += x1 * w1;
+      e0 += x0 * w2;
+      e1 += x1 * w2;
+      g0 += x0 * w3;
+      g1 += x1 * w3;
+    }
+    STRIDE_SUB_STORE4(d0 + i, a0);
+    STRIDE_SUB_STORE4(d0 + i + 4, a1);
+    STRIDE_SUB_STORE4(d1 + i, b0);
+    STRIDE_SUB_STORE4(d1 + i + 4, b1);
+    STRIDE_SUB_STORE4(d2 + i, e0);
+    STRIDE_SUB_STORE4(d2 + i + 4, e1);
+    STRIDE_SUB_STORE4(d3 + i, g0);
+    STRIDE_SUB_STORE4(d3 + i + 4, g1);
+  }
+  for (; i + 4 <= len; i += 4) {
+    V4 a0 = {0, 0, 0, 0}, b0 = a0, e0 = a0, g0 = a0;
+    for (Int j = 0; j < ncols; ++j) {
+      V4 x0;
+      STRIDE_LOAD4(x0, src + static_cast<size_t>(j) * ld + i);
+      a0 += x0 * c0[j];
+      b0 += x0 * c1[j];
+      e0 += x0 * c2[j];
+      g0 += x0 * c3[j];
+    }
+    STRIDE_SUB_STORE4(d0 + i, a0);
+    STRIDE_SUB_STORE4(d1 + i, b0);
+    STRIDE_SUB_STORE4(d2 + i, e0);
+    STRIDE_SUB_STORE4(d3 + i, g0);
+  }
+  for (; i < len; ++i) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    for (Int j = 0; j < ncols; ++j) {
+      const double x = src[static_cast<size_t>(j) * ld + i];
+      s0 += x * c0[j];
+      s1 += x * c1[j];
+      s2 += x * c2[j];
+      s3 += x * c3[j];
+    }
+    d0[i] -= s0;
+    d1[i] -= s1;
+    d2[i] -= s2;
+    d3[i] -= s3;
+  }
+}
+
 enum class Numeric { kOk, kZeroPivot };
 
 // Supernodal LDL^T without pivoting over the supernodes of `blob`, right-looking: a factored
@@ -615,32 +698,33 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
   std::vector<double> uv(static_cast<size_t>(nu), 0.0);
   for (Int t = 0; t < nz; ++t)
     if (trip_uniq[t] >= 0) uv[trip_uniq[t]] += vals[t];
-  // Symmetric equilibration (Ruiz, max norm): every row of diag(S) A diag(S) gets its largest
-  // entry near 1. The barrier terms span many orders of magnitude near convergence; scaling keeps
-  // the pivot test meaningful.
-  std::vector<double> rowmax(static_cast<size_t>(n));
-  for (Int j = 0; j < n; ++j) S[j] = 1.0;
-  for (int pass = 0; pass < 4; ++pass) {
-    std::fill(rowmax.begin(), rowmax.end(), 0.0);
-    for (Int u = 0; u < nu; ++u) {
-      const Int r = uniq_row[u], c = uniq_col[u];
-      const double a = std::abs(uv[u]) * (S[r] * S[c]);
+  // Symmetric scaling S_j = 1 / sqrt(max_i |a_ij|) (one Ruiz pass): every entry of diag(S) A
+  // diag(S) is at most 1 (|a_ij| <= sqrt(m_i m_j)). The barrier terms span many orders of
+  // magnitude near convergence; the scaling keeps the pivot test meaningful. Without pivoting the
+  // factorization is otherwise scale-invariant: more passes (4 before) changed no pivot sign and
+  // cost ~0.7 M instructions per factorization. The unique entries come sorted by column, so a
+  // column's maximum stays in a register and only the row maxima go through memory.
+  std::vector<double> rowmax(static_cast<size_t>(n), 0.0);
+  for (Int u = 0; u < nu;) {
+    const Int c = uniq_col[u];
+    double cmax = rowmax[c];
+    for (; u < nu && uniq_col[u] == c; ++u) {
+      const double a = std::abs(uv[u]);
+      const Int r = uniq_row[u];
       rowmax[r] = std::max(rowmax[r], a);
-      rowmax[c] = std::max(rowmax[c], a);
+      cmax = std::max(cmax, a);
     }
-    for (Int j = 0; j < n; ++j) {
-      const double m = rowmax[j];
-      S[j] *= m > 0.0 && std::isfinite(m) ? 1.0 / std::sqrt(m) : 1.0;
-    }
+    rowmax[c] = cmax;
   }
-  // Blocks: lower parts zero (the upper part of a diagonal block is never read), then A.
+  for (Int j = 0; j < n; ++j) {
+    const double m = rowmax[j];
+    S[j] = m > 0.0 && std::isfinite(m) ? 1.0 / std::sqrt(m) : 1.0;
+  }
+  // Blocks zero (all of them, in one pass: the strict upper part of a diagonal block is never read
+  // but the four-column updates store into it), then A.
   // magnitude[i]: of the terms that make pivot i, so a pivot lost in their rounding counts as zero.
   std::vector<double> magnitude(static_cast<size_t>(n), 0.0);
-  for (Int s = 0; s < ns; ++s) {
-    const Int k = first[s + 1] - first[s], m = row_ptr[s + 1] - row_ptr[s];
-    double* B = Lx + lx_ptr[s];
-    for (Int j = 0; j < k; ++j) std::fill(B + static_cast<size_t>(j) * m + j, B + static_cast<size_t>(j + 1) * m, 0.0);
-  }
+  std::fill(Lx, Lx + lx_ptr[ns], 0.0);
   for (Int u = 0; u < nu; ++u) {
     const Int r = uniq_row[u], c = uniq_col[u];
     const double a = uv[u] * (S[r] * S[c]);
@@ -649,8 +733,8 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
   }
   const double tiny = 1e-14;  // the matrix is equilibrated: entries at most ~1
   // Scratch, not initialized: every entry is written before it is read.
-  const std::unique_ptr<double[]> update(new double[static_cast<size_t>(blob[kMaxUpdate]) + 1]);
-  const std::unique_ptr<double[]> coef(new double[static_cast<size_t>(blob[kMaxFront]) + 1]);
+  const std::unique_ptr<double[]> update(new double[4 * (static_cast<size_t>(blob[kMaxUpdate]) + 1)]);
+  const std::unique_ptr<double[]> coef(new double[4 * (static_cast<size_t>(blob[kMaxFront]) + 1)]);
   *negative = 0;
   for (Int s = 0; s < ns; ++s) {
     const Int f = first[s], k = first[s + 1] - f, m = row_ptr[s + 1] - row_ptr[s], mu = m - k;
@@ -704,8 +788,9 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
       }
       continue;
     }
-    // The update -L21 D L21^T, column by column: straight into the target block where the
-    // column's rows are a run of the target's rows, else through one column of scratch.
+    // The update -L21 D L21^T, four target columns at a time (subtractProducts4), then column by
+    // column: straight into the target block where the rows are a run of the target's rows, else
+    // through scratch columns.
     double* col = update.get();
     for (Int r = run_ptr[s]; r < run_ptr[s + 1]; ++r) {
       const Int t = runs[4 * r], b = runs[4 * r + 1], e = runs[4 * r + 2];
@@ -713,7 +798,33 @@ Numeric numeric(const Int* blob, const double* vals, double* D, double* S, doubl
       const Int mt = row_ptr[t + 1] - row_ptr[t], ft = first[t];
       double* Bt = Lx + lx_ptr[t];
       const bool run_of_rows = rr[mu - 1 - b] - rr[0] == mu - 1 - b;
-      for (Int jj = b; jj < e; ++jj) {
+      Int jj = b;
+      for (; jj + 4 <= e; jj += 4) {
+        double* c4 = coef.get();
+        for (Int q = 0; q < 4; ++q)
+          for (Int j = 0; j < k; ++j) c4[q * k + j] = B[static_cast<size_t>(j) * m + k + jj + q] * D[f + j];
+        double* dst[4];
+        for (Int q = 0; q < 4; ++q) dst[q] = Bt + static_cast<size_t>(R[k + jj + q] - ft) * mt;
+        const Int* rj = rr + (jj - b);
+        const Int len = mu - jj;  // rows jj.. of the update
+        const double* src = B + k + jj;
+        // Column jj + q takes rows jj + q.. only; its rows jj.. jj + q - 1 are columns of t before
+        // it, i.e. the strict upper part of t's diagonal block, which is never read: the whole
+        // 4-column block is computed and stored.
+        if (run_of_rows) {
+          const Int p = rj[0];
+          subtractProducts4(dst[0] + p, dst[1] + p, dst[2] + p, dst[3] + p, len, src, m, c4, k);
+        } else {
+          std::fill(col, col + 4 * static_cast<size_t>(len), 0.0);
+          subtractProducts4(col, col + len, col + 2 * len, col + 3 * len, len, src, m, c4, k);
+          for (Int q = 0; q < 4; ++q) {
+            const double* cq = col + static_cast<size_t>(q) * len;
+            double* dq = dst[q];
+            for (Int i = q; i < len; ++i) dq[rj[i]] += cq[i];
+          }
+        }
+      }
+      for (; jj < e; ++jj) {
         for (Int j = 0; j < k; ++j) coef[j] = B[static_cast<size_t>(j) * m + k + jj] * D[f + j];
         double* dst = Bt + static_cast<size_t>(R[k + jj] - ft) * mt;
         const Int* rj = rr + (jj - b);
@@ -742,9 +853,78 @@ std::vector<Int> structuralOrder(const Pattern& P) {
   return orderGroups(P, group, P.n, members);
 }
 
+// Symbolic analyses kept per process, by pattern. Ipopt makes a fresh solver (and analysis) for
+// every solve, but a planner of one layout sends the same KKT pattern every time (the MPC's
+// cycles, the bench's runs): the order and the supernodal structure made from the first values
+// seen for a pattern serve the later solves. They are only an elimination order: when a cached
+// order meets a zero pivot, the factorization makes a fresh one from the current values, as it
+// does within a solve. The analysis costs ~36 M instructions on trot_1.2s_flat's 1021-row system
+// (structural AMD for the sizes, the value-based pairing and AMD, supernodes, fan-out maps),
+// about 10 % of a whole solve.
+struct CachedSymbolic {
+  Int n = 0, nz = 0;
+  std::vector<Int> irn, icn, perm, blob;
+  uint64_t used = 0;
+};
+constexpr size_t kCachedPatterns = 8;
+std::mutex g_cache_mutex;
+std::vector<CachedSymbolic> g_cache;
+uint64_t g_cache_clock = 0;
+int g_cache_hits = 0;
+
+bool samePattern(const CachedSymbolic& c, Int n, Int nz, const Int* irn, const Int* icn) {
+  return c.n == n && c.nz == nz && std::equal(c.irn.begin(), c.irn.end(), irn) && std::equal(c.icn.begin(), c.icn.end(), icn);
+}
+
+// The cached order and symbolic data of a pattern (perm empty: none). With want_perm, only an
+// entry made for that order.
+bool findCached(Int n, Int nz, const Int* irn, const Int* icn, const Int* want_perm, std::vector<Int>* perm,
+                std::vector<Int>* blob) {
+  const std::lock_guard<std::mutex> lock(g_cache_mutex);
+  for (CachedSymbolic& c : g_cache) {
+    if (!samePattern(c, n, nz, irn, icn)) continue;
+    if (want_perm && !std::equal(c.perm.begin(), c.perm.end(), want_perm)) return false;
+    c.used = ++g_cache_clock;
+    ++g_cache_hits;
+    if (perm) *perm = c.perm;
+    if (blob) *blob = c.blob;
+    return true;
+  }
+  return false;
+}
+
+void storeCached(Int n, Int nz, const Int* irn, const Int* icn, const std::vector<Int>& perm, const std::vector<Int>& blob) {
+  const std::lock_guard<std::mutex> lock(g_cache_mutex);
+  CachedSymbolic* slot = nullptr;
+  for (CachedSymbolic& c : g_cache)
+    if (samePattern(c, n, nz, irn, icn)) slot = &c;
+  if (!slot && g_cache.size() < kCachedPatterns) slot = &g_cache.emplace_back();
+  if (!slot)
+    slot = &*std::min_element(g_cache.begin(), g_cache.end(),
+                              [](const CachedSymbolic& a, const CachedSymbolic& b) { return a.used < b.used; });
+  slot->n = n;
+  slot->nz = nz;
+  slot->irn.assign(irn, irn + nz);
+  slot->icn.assign(icn, icn + nz);
+  slot->perm = perm;
+  slot->blob = blob;
+  slot->used = ++g_cache_clock;
+}
+
 }  // namespace
 
 extern "C" {
+
+void stride_kkt_ldl_clear_cache() {
+  const std::lock_guard<std::mutex> lock(g_cache_mutex);
+  g_cache.clear();
+  g_cache_hits = 0;
+}
+
+int stride_kkt_ldl_cache_hits() {
+  const std::lock_guard<std::mutex> lock(g_cache_mutex);
+  return g_cache_hits;
+}
 
 void stride_kkt_ldl_init(Int* icntl, double* cntl) {
   for (int k = 0; k < 30; ++k) icntl[k] = 0;
@@ -756,6 +936,18 @@ void stride_kkt_ldl_analyse(Int* N, Int* NZ, const Int* IRN, const Int* ICN, Int
              Int* NSTEPS, Int* /*IFLAG*/, Int* /*ICNTL*/, double* /*CNTL*/, Int* INFO, double* OPS) {
   for (int k = 0; k < 20; ++k) INFO[k] = 0;
   const Int n = *N;
+  *NSTEPS = std::max<Int>(n, 1);  // Ipopt sizes ma27cd's integer workspace with it (unused)
+  std::vector<Int> cached_perm, cached_blob;
+  if (findCached(n, *NZ, IRN, ICN, nullptr, &cached_perm, &cached_blob)) {
+    // A pattern seen before: its order, and the exact sizes of its factor and symbolic data.
+    std::copy(cached_perm.begin(), cached_perm.end(), IKEEP);
+    IKEEP[n] = kOrderFromValues;
+    IKEEP[n + 1] = 0;  // the symbolic data goes into IW at the first factorization
+    INFO[4] = 2 * n + cached_blob[kLxSize];
+    INFO[5] = cached_blob[kSize];
+    if (OPS) *OPS = static_cast<double>(cached_blob[kLxSize]);
+    return;
+  }
   const Pattern P = buildPattern(n, *NZ, IRN, ICN);
   // Only sizes are needed here (the order used is made from the first values): L's column
   // counts in a structural AMD order.
@@ -777,7 +969,6 @@ void stride_kkt_ldl_analyse(Int* N, Int* NZ, const Int* IRN, const Int* ICN, Int
   const double nd = n, nzd = *NZ;
   INFO[4] = static_cast<Int>(std::min(3.0 * (lnz + nd) + 2.0 * nd, 2e9));  // reals: D, scaling and L
   INFO[5] = static_cast<Int>(std::min(kHeader + 10.0 * nd + 6.0 * (lnz + nd) + 4.0 * nzd, 2e9));  // the symbolic data
-  *NSTEPS = std::max<Int>(n, 1);  // Ipopt sizes ma27cd's integer workspace with it (unused)
   if (OPS) *OPS = ops;
 }
 
@@ -793,17 +984,21 @@ void stride_kkt_ldl_factor(Int* N, Int* NZ, const Int* IRN, const Int* ICN, doub
   const std::vector<double> vals(A, A + nz);  // A is overwritten by the factor
   for (int attempt = 0; attempt < 2; ++attempt) {
     if (!have_symbolic) {
-      const Pattern P = buildPattern(n, nz, IRN, ICN);
-      std::vector<Int> order(IKEEP, IKEEP + n);
-      if (!order_from_values) {
-        std::vector<double> v = scatterValues(P, nz, vals.data());
-        equilibrate(P, &v);
-        order = valueOrder(P, v);
-        order_from_values = true;
-        attempt = 1;  // a fresh order gets no second try
+      std::vector<Int> perm, blob;
+      // The symbolic data of this order, when an earlier solve made it for this pattern.
+      if (!(order_from_values && findCached(n, nz, IRN, ICN, IKEEP, &perm, &blob))) {
+        const Pattern P = buildPattern(n, nz, IRN, ICN);
+        std::vector<Int> order(IKEEP, IKEEP + n);
+        if (!order_from_values) {
+          std::vector<double> v = scatterValues(P, nz, vals.data());
+          equilibrate(P, &v);
+          order = valueOrder(P, v);
+          order_from_values = true;
+          attempt = 1;  // a fresh order gets no second try
+        }
+        blob = buildSymbolic(P, nz, IRN, ICN, order, &perm);
+        storeCached(n, nz, IRN, ICN, perm, blob);
       }
-      std::vector<Int> perm;
-      const std::vector<Int> blob = buildSymbolic(P, nz, IRN, ICN, order, &perm);
       std::copy(perm.begin(), perm.end(), IKEEP);
       IKEEP[n] = kOrderFromValues;
       IKEEP[n + 1] = 0;

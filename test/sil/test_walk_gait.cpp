@@ -1,9 +1,11 @@
 // Issue #5's walk: one foot at a time, 3 s horizon (the paper's walk), replanned at 10 Hz, to a
-// goal 3 m ahead; the robot stops there. About 40 s of wall time (the walk's solves take ~150 ms).
+// goal 3 m ahead (the robot stops there; about 40 s of wall time, the walk's solves take ~150 ms)
+// and to a goal 1 m sideways turned by 90 degrees.
 #include "sil_run.hpp"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 TEST(WalkGait, WalkReachesAGoalThreeMetresAheadAndStopsThere) {
@@ -29,4 +31,31 @@ TEST(WalkGait, WalkReachesAGoalThreeMetresAheadAndStopsThere) {
   EXPECT_GE(o.value("goal_arrivals", 0), 1);
   EXPECT_GT(o.value("mpc_at_goal_cycles", 0), 0);
   EXPECT_LT(j.value("max_joint_speed_last_s", 99.0), 0.5);
+}
+
+// The walk to a goal 1 m to the left, turned by 90 degrees (lockstep: reached at 13.8-15.8 s with
+// no fallback; 26-53 s of wall time here).
+TEST(WalkGait, WalkReachesAGoalOneMetreSidewaysTurnedNinetyDegrees) {
+  const SilRun r = sil("--scenario " + scenario("flat_walk_side_turn.yaml") + " --no-depth");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  const auto& o = j["onboard"];
+  std::printf("walk sideways + 90 deg: reached %d at %s s, fell %d, final %s, yaw error %.2f deg, rmse %.1f mm %.2f deg, "
+              "cycles %d replans %d fallbacks %d, solve p50 %.0f ms\n",
+              j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
+              j["sim"]["final_base"].dump().c_str(), j["sim"].value("goal_yaw_error_deg", 999.0), 1000 * j.value("base_pos_rmse_m", 0.0),
+              j.value("base_rot_rmse_deg", 0.0), o.value("mpc_cycles", 0), j.value("replans", 0), j.value("fallbacks", 0),
+              j["solve_ms"].value("p50", 0.0));
+  EXPECT_EQ(j.value("gait", ""), "walk");
+  EXPECT_DOUBLE_EQ(o.value("horizon_s", 0.0), 3.0);
+  EXPECT_FALSE(j.value("fell", true)) << j.value("fell_reason", "");
+  EXPECT_TRUE(j.value("reached_goal", false)) << "final base " << j["sim"]["final_base"].dump();
+  EXPECT_LT(std::abs(j["sim"].value("goal_yaw_error_deg", 999.0)), 5.0);
+  EXPECT_LT(j.value("base_pos_rmse_m", 1.0), 0.03);
+  EXPECT_LT(j.value("base_rot_rmse_deg", 99.0), 3.0);
+  const int cycles = o.value("mpc_cycles", 0);
+  EXPECT_GT(cycles, 100) << "about 14 s of walking at 10 Hz";
+  EXPECT_EQ(j.value("replans", 0) + j.value("fallbacks", 0), cycles);
+  EXPECT_LE(j.value("fallbacks", 999), cycles / 50) << "under 2% of the cycles fall back";
+  EXPECT_GE(o.value("goal_arrivals", 0), 1);
 }

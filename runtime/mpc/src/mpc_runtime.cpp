@@ -206,6 +206,7 @@ MpcCounters MpcRuntime::counters(double end_time) const {
     if (r.t_next > end_time + 1e-9) continue;
     ++c.cycles;
     c.solve_ms.push_back(r.solve_ms);
+    if (!r.forced && (r.iterations > 0 || r.solve_ms > 0.0)) (r.cold ? c.cold_solve_ms : c.refinement_solve_ms).push_back(r.solve_ms);
     c.iterations.push_back(r.iterations);
     if (r.goal_clamped) ++c.goal_clamped;
     if (r.forced) ++c.forced_failures;

@@ -335,6 +335,8 @@ nlohmann::json WalkingStack::summary() const {
   j["mpc_at_goal_cycles"] = c.at_goal_cycles;
   j["goal_arrivals"] = c.arrivals;
   j["solve_ms"] = percentiles(c.solve_ms);
+  j["refinement_solve_ms"] = percentiles(c.refinement_solve_ms);
+  j["cold_solve_ms"] = percentiles(c.cold_solve_ms);
   j["iterations"] = percentiles(c.iterations);
   j["hold_events"] = reference_->holdEvents();
   j["state_history_skipped"] = history_.skipped();

@@ -104,6 +104,10 @@ struct MpcCounters {
   int64_t at_goal_cycles = 0;   // releases without replanning: standing at the goal
   int64_t arrivals = 0;         // times the robot stopped at a goal
   std::vector<double> solve_ms;   // per cycle, Ipopt wall time
+  // The same split: refinements (a plan in force to build on, capped at N iterations) and cold
+  // solves from rest (up to first_cycle_max_iterations, the robot standing meanwhile); cycles
+  // without a solve (forced failures, robot down, task errors) are in neither.
+  std::vector<double> refinement_solve_ms, cold_solve_ms;
   std::vector<int> iterations;    // per cycle
 };
 

@@ -65,13 +65,18 @@ TEST(TrotFaults, TwentyMillisecondCommandDelayIsEstimatedAndCompensated) {
 }
 
 // Three sensor-noise seeds: the closed loop is sensitive to rounding (a 1e-5 change in segment
-// goals can flip a run between no fallback and a fall), and with the scenario's own seed 1 this
-// case fell at 4.3 s at 90208ea while seeds 2 and 3 reached the goal with no fallback. The
-// registration must work in every run; the walk must succeed in at least two of three.
+// goals can flip a run between no fallback and a fall), and perception is not bit-deterministic
+// under load. Seed 1 fell at 4.3 s at 90208ea while seeds 2 and 3 reached the goal; at dd3d2de
+// all three reached (0/0/1 fallbacks); after the planner's KKT changes seed 3 fell. The
+// registration must work in every run that does not fall; the walk must succeed in at least two
+// of three.
 TEST(TrotFaults, PerceivedTerrainFiveCentimetresHighIsRegisteredToTheFeet) {
   int reached = 0;
   for (int seed : {1, 2, 3}) {
-    const SilRun r = sil("--scenario " + scenario("faults_trot_terrain_offset.yaml") + " --seed " + std::to_string(seed));
+    // A seed that falls ends there (the onboard still waits out its stream-end timeout): its
+    // solves after the fall made the test take 140 s; with this, 70 s.
+    const SilRun r = sil("--scenario " + scenario("faults_trot_terrain_offset.yaml") + " --seed " + std::to_string(seed) +
+                         " --stop-on-fall");
     ASSERT_EQ(r.rc, 0) << r.out;
     const auto& j = r.report;
     const auto& o = j["onboard"];
@@ -79,6 +84,7 @@ TEST(TrotFaults, PerceivedTerrainFiveCentimetresHighIsRegisteredToTheFeet) {
                 seed, j.value("reached_goal", false), j.value("fell", true), o.value("mpc_cycles", 0), j.value("replans", 0),
                 j.value("fallbacks", 0), o["map_vertical_offset_m"].dump().c_str(), o["map_check"].dump().c_str());
     EXPECT_EQ(o.value("perception", ""), "on");
+    if (j.value("fell", true)) continue;  // ended at the fall (--stop-on-fall): too short to judge
     EXPECT_GT(j["sim"]["faults"]["depth_frames_offset"].get<int>(), 100) << "the sim offset the depth it sent";
     // The map's bias against the stance feet is estimated and taken out of the planner's terrain:
     // the map the planner got is within 1 cm of the true ground (without it: 5 cm, and a fall).

@@ -63,6 +63,7 @@ const char* kUsage =
     "  --inject-faults               publish malformed, non-finite, duplicate and out-of-order\n"
     "                                states and bad commands during the run (counted in the report)\n"
     "  --stop-commands-at S          fault: the onboard stops commanding at sim time S\n"
+    "  --stop-on-fall                end the run when the robot falls (the report says fell and why)\n"
     "  --max-wall-s S                give up after S wall seconds (default 600)\n";
 
 [[noreturn]] void usageError(const std::string& msg) {
@@ -82,7 +83,7 @@ struct Args {
   std::string scenario, gait, log, report, initial = "stand", lcm_url, artifacts, frames;
   std::optional<double> mpc_hz, duration, stop_commands_at, max_iter;
   std::optional<unsigned long long> seed;
-  bool no_depth = false, inject = false, realtime = false;
+  bool no_depth = false, inject = false, realtime = false, stop_on_fall = false;
   double max_wall_s = 600;
 };
 
@@ -117,6 +118,7 @@ Args parse(int argc, char** argv) {
       if (a.initial != "stand" && a.initial != "crouch") usageError("--initial must be stand or crouch");
     } else if (opt == "--lcm-url") a.lcm_url = value();
     else if (opt == "--no-depth") a.no_depth = true;
+    else if (opt == "--stop-on-fall") a.stop_on_fall = true;
     else if (opt == "--realtime") a.realtime = true;
     else if (opt == "--inject-faults") a.inject = true;
     else if (opt == "--stop-commands-at") a.stop_commands_at = number(opt, value(), 0, 1e6);
@@ -373,6 +375,7 @@ int main(int argc, char** argv) {
     sim_cmd.push_back(std::to_string(*args.seed));
   }
   if (args.no_depth) sim_cmd.push_back("--no-depth");
+  if (args.stop_on_fall) sim_cmd.push_back("--stop-on-fall");
   if (!args.frames.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(args.frames, ec);

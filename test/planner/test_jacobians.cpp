@@ -252,6 +252,69 @@ TEST(PlannerHessian, MatchesFiniteDifferencesOfTheLagrangianGradient) {
   }
 }
 
+// The swing path rows (core/planner/src/swing_path.hpp) where their terrain terms are not flat:
+// the step-up box with edges ramping over 0.3 m, so every sample of the front swings sees
+// gradient and curvature. Flat ground gets no such rows.
+TEST(PlannerSwingPath, RowsMatchFiniteDifferencesOnARampAndAreAbsentOnFlatGround) {
+  auto flat = test::loadCase("trot_1.2s_flat");
+  const TrajectoryProblem pf(test::robotModel(), PlannerParams{}, flat.task);
+  int flat_rows = -1;
+  for (const auto& g : pf.rowGroups()) {
+    if (g.name == "swing_path") flat_rows = g.count;
+  }
+  EXPECT_EQ(flat_rows, 0) << "flat ground needs no swing path rows";
+
+  auto tf = test::loadCase("trot_step_up_box");
+  terrain::Box box;
+  box.center = Eigen::Vector3d(1.3, 0.0, 0.05);
+  box.size = Eigen::Vector3d(1.4, 2.0, 0.10);
+  tf.task.terrain = std::make_shared<terrain::BoxTerrain>(0.0, std::vector<terrain::Box>{box}, 0.3);
+  const TrajectoryProblem p(test::robotModel(), allCosts(), tf.task);
+  const RowGroup* rows = nullptr;
+  for (const auto& g : p.rowGroups())
+    if (g.name == "swing_path") rows = &g;
+  ASSERT_NE(rows, nullptr);
+  EXPECT_EQ(rows->count, 2 * 9) << "the two front feet swing towards the box, the hind feet stay on flat ground";
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (int trial = 0; trial < 3; ++trial) {
+    const auto x0 = randomPoint(p, rng);
+    const JacCheck c = checkJacobian(p, x0);
+    EXPECT_LE(c.max_rel, 1e-6) << c.where;
+    EXPECT_LE(c.outside_pattern, 1e-7);
+    // Curvature of the swing path rows alone (multipliers on the other rows zero): exact.
+    std::vector<double> lambda(p.numConstraints(), 0.0);
+    for (int r = rows->begin; r < rows->begin + rows->count; ++r) lambda[r] = n01(rng);
+    std::vector<double> vals(p.hessianNonZeros());
+    p.hessianValues(x0.data(), 0.0, lambda.data(), vals.data());
+    std::map<std::pair<int, int>, double> H;
+    for (size_t k = 0; k < vals.size(); ++k) H[{p.hessianRows()[k], p.hessianCols()[k]}] += vals[k];
+    double worst = 0.0, outside = 0.0, largest = 0.0;
+    auto x = x0;
+    for (size_t j = 0; j < x0.size(); ++j) {
+      const double h = 1e-6 * std::max(1.0, std::abs(x0[j]));
+      x[j] = x0[j] + h;
+      const auto gp = lagrangianGradient(p, x, 0.0, lambda);
+      x[j] = x0[j] - h;
+      const auto gm = lagrangianGradient(p, x, 0.0, lambda);
+      x[j] = x0[j];
+      for (size_t i = j; i < x0.size(); ++i) {
+        const double fd = (gp[i] - gm[i]) / (2 * h);
+        largest = std::max(largest, std::abs(fd));
+        auto it = H.find({static_cast<int>(i), static_cast<int>(j)});
+        if (it == H.end()) {
+          outside = std::max(outside, std::abs(fd));
+          continue;
+        }
+        worst = std::max(worst, std::abs(it->second - fd) / std::max(1.0, std::abs(fd)));
+      }
+    }
+    EXPECT_GT(largest, 1e-2) << "the ramp gives the rows curvature";
+    EXPECT_LE(worst, 1e-5);
+    EXPECT_LE(outside, 1e-6);
+  }
+}
+
 // Allocation counter for the evaluation-without-allocation check below (global new/delete
 // replaced by malloc/free, which GCC's mismatch warning cannot see through).
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"

@@ -116,7 +116,19 @@ int main(int argc, char** argv) {
   mpc::MpcController mpc(d, model, params, cfg, std::make_unique<mpc::RecedingHeuristic>());
   const auto goal = scenario::finalGoal(sc);
   const mpc::UserGoal user{goal ? goal->x : 0.0, goal ? goal->y : 0.0, goal ? goal->yaw_deg * M_PI / 180.0 : 0.0};
-  terrain::TerrainPtr flat = std::make_shared<terrain::FlatTerrain>(0.0);
+  // The scenario's true terrain, as the runtime plans without perception.
+  terrain::TerrainPtr ground = std::make_shared<terrain::FlatTerrain>(0.0);
+  if (!sc.boxes.empty()) {
+    std::vector<terrain::Box> boxes;
+    for (const auto& b : sc.boxes) {
+      terrain::Box t;
+      t.center = Eigen::Vector3d(b.center[0], b.center[1], b.center[2]);
+      t.size = Eigen::Vector3d(b.size[0], b.size[1], b.size[2]);
+      t.yaw = b.yaw_deg * M_PI / 180.0;
+      boxes.push_back(t);
+    }
+    ground = std::make_shared<terrain::BoxTerrain>(0.0, std::move(boxes));
+  }
   std::shared_ptr<const mpc::MpcPlan> active, pending;
   const double start = 1.0, T = 1.0 / rate;
   double next_release = start;
@@ -135,7 +147,7 @@ int main(int argc, char** argv) {
     if (t + 1e-9 >= next_release) {
       const mpc::Measurement meas = mpc::measure(s, d, model);
       mpc::CycleReport rep;
-      auto plan = mpc.cycle(k++, t + T, meas, nullptr, user, flat, active.get(), &rep);
+      auto plan = mpc.cycle(k++, t + T, meas, nullptr, user, ground, active.get(), &rep);
       std::printf("# t %.3f cycle %lld: %s, %d iterations (%.0f ms), guess inf_pr %.3g (%s), final %.3g (%s) %s\n", t,
                   static_cast<long long>(rep.cycle), plan ? "accepted" : "FAILED", rep.stats.iterations, rep.stats.solve_ms,
                   rep.guess_inf_pr, rep.guess_worst_group.c_str(), rep.stats.final_inf_pr, rep.stats.worst_group.c_str(),

@@ -3,6 +3,9 @@
 #include <stride/planner/euler.hpp>
 #include <stride/planner/solution.hpp>
 
+#include "jac_writer.hpp"
+#include "swing_path.hpp"
+
 #include <Eigen/LU>
 #include <unsupported/Eigen/AutoDiff>
 
@@ -94,24 +97,7 @@ T rotatedDot(const Eigen::Matrix<T, 6, 1>& z, const Vec3& w) {
   return T(w[0]) * u[0] + T(w[1]) * u[1] + T(w[2]) * u[2];
 }
 
-// Counts, records or fills Jacobian entries in one fixed order: the same code path gives the
-// pattern and the values, so they cannot disagree, and filling needs no search.
-struct JacWriter {
-  enum Mode { kCount, kStructure, kValues } mode = kCount;
-  int* rows = nullptr;
-  int* cols = nullptr;
-  double* values = nullptr;
-  int n = 0;
-  void put(int r, int c, double v) {
-    if (mode == kValues)
-      values[n] = v;
-    else if (mode == kStructure) {
-      rows[n] = r;
-      cols[n] = c;
-    }
-    ++n;
-  }
-};
+using detail::JacWriter;
 
 // Terrain normal and two unit tangents at a point, with their derivatives w.r.t. (x, y).
 struct TerrainFrame {
@@ -175,6 +161,8 @@ void PlannerParams::validate() const {
   if (!(min_swing > 0.0) || !(max_swing >= min_swing)) fail("swing duration bounds must satisfy 0 < min <= max");
   if (!(max_apex_height > apex_clearance)) fail("max_apex_height must be above apex_clearance");
   if (!(max_touchdown_speed >= 0.0)) fail("max_touchdown_speed must be >= 0");
+  if (!(swing_path_margin >= 0.0)) fail("swing_path_margin must be >= 0");
+  if (!(swing_path_activation >= 0.0)) fail("swing_path_activation must be >= 0");
   if (force_polys_per_stance < 2) fail("force_polys_per_stance must be >= 2");
   if (!(max_pitch_roll > 0.0 && max_pitch_roll < 1.5)) fail("max_pitch_roll must be in (0, 1.5)");
 }
@@ -293,7 +281,8 @@ struct TrajectoryProblem::Impl {
   std::vector<DynSample> dyn;
   std::vector<RomSample> rom;
   int row_init_base = 0, row_init_feet = 0, row_goal = 0, num_goal = 0, row_acc = 0, row_dyn = 0, row_rom = 0,
-      row_terrain = 0, row_clear = 0, row_force = 0, row_dur = 0, num_rows = 0;
+      row_terrain = 0, row_clear = 0, row_force = 0, row_dur = 0, row_swing_path = 0, num_rows = 0;
+  detail::SwingPathRows swing_path;
   std::vector<double> g_lo, g_hi, x_lo, x_hi;
   std::array<double, 12> base_target{};
   std::array<Vec2, kNumFeet> foot_target;
@@ -486,6 +475,8 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
   for (const auto& f : L->feet) num_force_nodes += f.stance1_force_nodes + f.stance2_force_nodes;
   I.row_force = group("force_friction", 5 * num_force_nodes);
   I.row_dur = group("phase_durations", kNumFeet);
+  I.swing_path.build(*L, task, I.p2_ref);
+  I.row_swing_path = group("swing_path", I.swing_path.numRows());
   I.num_rows = num_rows_ = row;
 
   // Constraint bounds.
@@ -501,8 +492,10 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
     I.g_lo[I.row_clear + 3 * i + 1] = params.swing_clearance;
     I.g_lo[I.row_clear + 3 * i + 2] = params.swing_clearance;
     for (int k = 0; k < 3; ++k) I.g_hi[I.row_clear + 3 * i + k] = kInf;
-    I.g_hi[I.row_clear + 3 * i] = params.max_apex_height;
+    // Feet with swing path rows bound their apex height there (over the footholds too).
+    I.g_hi[I.row_clear + 3 * i] = I.swing_path.active(i) ? kInf : params.max_apex_height;
   }
+  I.swing_path.bounds(I.g_lo.data() + I.row_swing_path, I.g_hi.data() + I.row_swing_path);
   for (int k = 0; k < num_force_nodes; ++k) {
     const int r = I.row_force + 5 * k;
     I.g_lo[r] = 0.0;
@@ -1167,6 +1160,7 @@ void TrajectoryProblem::Impl::evalAll(const double* x, double* g, JacWriter* w) 
       w->put(row, c2, 1.0);
     }
   }
+  swing_path.eval(Ly, x, row_swing_path, g, w);
 }
 
 
@@ -1405,6 +1399,8 @@ void TrajectoryProblem::Impl::hessAll(const double* x, double sigma, const doubl
       if (half == 1) sym(cT, foot_var::kTouchdownVz, -lv / 16.0);
     }
   }
+
+  swing_path.addHessian(Ly, x, lam + row_swing_path, &Hff);
 
   // Friction rows: bilinear force x terrain normal (zero on planes).
   {

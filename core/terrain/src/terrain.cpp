@@ -65,7 +65,7 @@ Step1 indicator(double u, double a, double w) {
 }
 }  // namespace
 
-HeightSample BoxTerrain::eval(double x, double y, double width) const {
+HeightSample BoxTerrain::eval(double x, double y, double width, double grow) const {
   HeightSample best;
   best.height = ground_z_;
   for (const Box& b : boxes_) {
@@ -75,8 +75,8 @@ HeightSample BoxTerrain::eval(double x, double y, double width) const {
     const double c = std::cos(b.yaw), s = std::sin(b.yaw);
     const double dx = x - b.center.x(), dy = y - b.center.y();
     const double ux = c * dx + s * dy, uy = -s * dx + c * dy;
-    const Step1 ix = indicator(ux, 0.5 * b.size.x(), width);
-    const Step1 iy = indicator(uy, 0.5 * b.size.y(), width);
+    const Step1 ix = indicator(ux, 0.5 * b.size.x() + grow, width);
+    const Step1 iy = indicator(uy, 0.5 * b.size.y() + grow, width);
     const double h = ground_z_ + rise * ix.v * iy.v;
     if (h <= best.height) continue;
     // Derivatives in the box frame, then rotated to the world: u = Rt (p - c).

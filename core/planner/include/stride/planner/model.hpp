@@ -54,6 +54,11 @@ struct PlannerParams {
   double max_apex_height = 0.12;  // apex at most this far above the terrain: a higher swing in the
                                   // same time needs leg accelerations the 80 N m joints cannot give
   double swing_clearance = 0.01;  // elsewhere in swing (sampled at the middle of each swing polynomial)
+  // Where the terrain under a foot's swing region varies by more than swing_path_activation, the
+  // swing is also sampled along its whole path against the terrain widened by the foot radius
+  // plus swing_path_margin, and the apex bound counts from the higher foothold (swing_path.hpp).
+  double swing_path_margin = 0.01;
+  double swing_path_activation = 0.01;
   double max_touchdown_speed = 0.5;  // m/s downward allowed at touchdown (Sec. III-F); 0: vz = 0
   double max_pitch_roll = 1.0;    // rad, bound on roll and pitch (Euler singularity at pi/2)
   int force_polys_per_stance = 3; // 3 free nodes per stance (2 mid-motion), zero at contact switches

@@ -31,6 +31,11 @@ class Terrain {
     return Eigen::Vector2d::Zero();
   }
   virtual std::string describe() const = 0;
+  // What the centre of a swinging foot sphere of this radius must stay above, less the radius:
+  // the terrain widened by the sphere, so samples along a swing keep the foot off risers and
+  // corners (the height itself says nothing about a riser 2 cm ahead). The default is the height
+  // (planes; height maps whose heights already are foot-sphere resting heights).
+  virtual HeightSample clearanceSample(double x, double y, double /*radius*/) const { return sample(x, y); }
 
   // Unit normal (-h_x, -h_y, 1)/|.| at a point.
   Eigen::Vector3d normal(double x, double y) const;
@@ -68,16 +73,22 @@ class BoxTerrain final : public Terrain {
   Eigen::Vector2d heightGradient(double x, double y) const override { return eval(x, y, edge_width_).gradient; }
   Eigen::Matrix2d heightHessian(double x, double y) const override { return eval(x, y, edge_width_).hessian; }
   HeightSample sample(double x, double y) const override { return eval(x, y, edge_width_); }
+  // Every box at full height out to the radius beyond its sides, then down over
+  // clearance_width (wider than the edges: gentler gradients for the planner, and conservative).
+  HeightSample clearanceSample(double x, double y, double radius) const override {
+    return eval(x, y, clearance_width_, radius + 0.5 * clearance_width_);
+  }
   double footholdCost(double x, double y) const override;
   Eigen::Vector2d footholdCostGradient(double x, double y) const override;
   std::string describe() const override;
   const std::vector<Box>& boxes() const { return boxes_; }
 
  private:
-  HeightSample eval(double x, double y, double width) const;
+  HeightSample eval(double x, double y, double width, double grow = 0.0) const;
   double ground_z_;
   std::vector<Box> boxes_;
   double edge_width_, cost_width_, edge_cost_weight_;
+  double clearance_width_ = 0.04;
 };
 
 }  // namespace stride::terrain

@@ -1,0 +1,52 @@
+#pragma once
+// Swing clearance along the whole swing where the terrain is uneven (issue #6: the trot's front
+// swing caught the riser of a 0.20 m step). The problem's own clearance rows check the apex and
+// the middle of each swing polynomial against the height under those points, and bound the apex
+// to max_apex_height above the ground under it, so a swing whose apex lies before a step could
+// not get above it. For every foot whose swing region holds terrain changes these rows add:
+//  - samples along both swing polynomials, the foot centre above the terrain widened by the
+//    foot sphere plus a margin (Terrain::clearanceSample): they keep the sphere off risers and
+//    corners between the three old samples;
+//  - the apex at most max_apex_height above the highest of the ground under it and the two
+//    footholds (a smooth maximum), which replaces the old row's upper bound for these feet.
+// Feet over flat ground get no rows, so flat problems are unchanged.
+
+#include <stride/planner/problem.hpp>
+
+#include "jac_writer.hpp"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <vector>
+
+namespace stride::planner::detail {
+
+class SwingPathRows {
+ public:
+  // goal_footholds: the nominal footholds under the goal pose (where the swings head for).
+  void build(const ProblemLayout& L, const Task& task, const std::array<Vec2, kNumFeet>& goal_footholds);
+  int numRows() const { return num_rows_; }
+  bool active(int foot) const { return active_[static_cast<size_t>(foot)]; }
+  // Bounds of the rows [0, numRows()).
+  void bounds(double* lower, double* upper) const;
+  // Rows at row0.. of g; Jacobian entries through w (same order in every mode).
+  void eval(const ProblemLayout& L, const double* x, int row0, double* g, JacWriter* w) const;
+  // Adds sum_r lambda[r] * Hessian(row r) to each foot's local block (full symmetric storage).
+  void addHessian(const ProblemLayout& L, const double* x, const double* lambda,
+                  std::array<Eigen::MatrixXd, kNumFeet>* Hff) const;
+
+  // Samples per swing polynomial at these fractions of it (the old rows sit at 0.5).
+  static constexpr std::array<double, 4> kFractions{0.2, 0.4, 0.6, 0.8};
+  static constexpr int kRowsPerFoot = 2 * static_cast<int>(kFractions.size()) + 1;
+
+ private:
+  std::array<bool, kNumFeet> active_{};
+  int num_rows_ = 0;
+  double radius_ = 0.0;       // foot sphere
+  double widen_ = 0.0;        // terrain widening for the samples: radius + margin
+  double clearance_ = 0.0;    // samples' lower bound
+  double max_apex_ = 0.0;     // apex row's upper bound
+};
+
+}  // namespace stride::planner::detail

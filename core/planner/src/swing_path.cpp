@@ -107,6 +107,7 @@ void SwingPathRows::build(const ProblemLayout& L, const Task& task, const std::a
   widen_ = radius_ + p.swing_path_margin;
   clearance_ = p.swing_clearance;
   max_apex_ = p.max_apex_height;
+  max_acc_ = p.swing_path_max_vertical_acceleration;
   num_rows_ = 0;
   for (int i = 0; i < kNumFeet; ++i) {
     const FootState& fs = task.feet[static_cast<size_t>(i)];
@@ -130,13 +131,17 @@ void SwingPathRows::bounds(double* lower, double* upper) const {
   int r = 0;
   for (int i = 0; i < kNumFeet; ++i) {
     if (!active(i)) continue;
-    for (int k = 0; k < kRowsPerFoot - 1; ++k, ++r) {
+    for (int k = 0; k < kPathRows; ++k, ++r) {
       lower[r] = clearance_;
       upper[r] = kInf;
     }
     lower[r] = -kInf;
     upper[r] = max_apex_;
     ++r;
+    for (int k = 0; k < 2; ++k, ++r) {  // 6 |dz| - a_max T^2 <= 0 (squared: smooth at dz = 0)
+      lower[r] = -kInf;
+      upper[r] = 0.0;
+    }
   }
 }
 
@@ -175,6 +180,21 @@ void SwingPathRows::eval(const ProblemLayout& L, const double* x, int row0, doub
       w->put(row, f.offset + ax + 2, 1.0);
     }
     ++row;
+    // Vertical acceleration of each swing polynomial (Hermite from rest to the apex and back):
+    // 6 dz / Tp^2 <= a_max, as 36 dz^2 - a_max^2 Tp^4 <= 0 (either sign of dz), scaled by 1/36.
+    const double Tp = 0.5 * b[foot_var::kSwingDuration];
+    for (int half = 0; half < 2; ++half) {
+      const int end = half == 0 ? p1z : p2z;
+      const double dz = b[ax + 2] - b[end];
+      const double k = max_acc_ * max_acc_ / 36.0;
+      g[row] = dz * dz - k * Tp * Tp * Tp * Tp;
+      if (w) {
+        w->put(row, f.offset + foot_var::kSwingDuration, -k * 2.0 * Tp * Tp * Tp);  // d/dT = d/dTp / 2
+        w->put(row, f.offset + end, -2.0 * dz);
+        w->put(row, f.offset + ax + 2, 2.0 * dz);
+      }
+      ++row;
+    }
   }
 }
 
@@ -218,6 +238,17 @@ void SwingPathRows::addHessian(const ProblemLayout& L, const double* x, const do
     const int idx[4] = {p1z, p2z, ax, ax + 1};
     for (int a = 0; a < 4; ++a)
       for (int c = 0; c < 4; ++c) H(idx[a], idx[c]) += lv * Hl(a, c);
+    const double Tp = 0.5 * b[foot_var::kSwingDuration], k = max_acc_ * max_acc_ / 36.0;
+    for (int half = 0; half < 2; ++half) {
+      const double la = lambda[row++];
+      const int end = half == 0 ? p1z : p2z;
+      // dz^2: 2 on (Az, Az), (end, end), -2 across; -k Tp^4: -k 12 Tp^2 / 4 on (T, T).
+      H(ax + 2, ax + 2) += 2.0 * la;
+      H(end, end) += 2.0 * la;
+      H(ax + 2, end) -= 2.0 * la;
+      H(end, ax + 2) -= 2.0 * la;
+      H(foot_var::kSwingDuration, foot_var::kSwingDuration) -= la * k * 3.0 * Tp * Tp;
+    }
   }
 }
 

@@ -8,7 +8,10 @@
 //    foot sphere plus a margin (Terrain::clearanceSample): they keep the sphere off risers and
 //    corners between the three old samples;
 //  - the apex at most max_apex_height above the highest of the ground under it and the two
-//    footholds (a smooth maximum), which replaces the old row's upper bound for these feet.
+//    footholds (a smooth maximum), which replaces the old row's upper bound for these feet;
+//  - per swing polynomial, the vertical acceleration its rise or drop needs, 6 dz / T^2, at most
+//    swing_path_max_vertical_acceleration: a swing onto a 0.20 m step in the 0.2 s minimum
+//    asked ~100 m/s^2 of the leg, the WBC could not give it and the stance feet slipped.
 // Feet over flat ground get no rows, so flat problems are unchanged.
 
 #include <stride/planner/problem.hpp>
@@ -38,7 +41,8 @@ class SwingPathRows {
 
   // Samples per swing polynomial at these fractions of it (the old rows sit at 0.5).
   static constexpr std::array<double, 4> kFractions{0.2, 0.4, 0.6, 0.8};
-  static constexpr int kRowsPerFoot = 2 * static_cast<int>(kFractions.size()) + 1;
+  static constexpr int kPathRows = 2 * static_cast<int>(kFractions.size());
+  static constexpr int kRowsPerFoot = kPathRows + 3;  // + apex height, + 2 accelerations
 
  private:
   std::array<bool, kNumFeet> active_{};
@@ -47,6 +51,7 @@ class SwingPathRows {
   double widen_ = 0.0;        // terrain widening for the samples: radius + margin
   double clearance_ = 0.0;    // samples' lower bound
   double max_apex_ = 0.0;     // apex row's upper bound
+  double max_acc_ = 0.0;      // vertical acceleration bound
 };
 
 }  // namespace stride::planner::detail

@@ -281,3 +281,86 @@ TEST(MpcController, AFailedCycleSaysWhyAndReturnsNoPlan) {
   EXPECT_NE(rep.reason.find("robot down"), std::string::npos) << rep.reason;
   EXPECT_EQ(rep.stats.iterations, 0) << "no solve was started";
 }
+
+// A swing in flight keeps the path it was planned with (mpc::FlightSwing): the two Hermite
+// pieces reproduce the planner's swing exactly, their derivatives are consistent, and the check
+// that decides where they replace the planner's one-cubic stand-in sees a step under the swing.
+TEST(FlightSwing, ReproducesThePlannedSwingWithConsistentDerivatives) {
+  Fixture fx;
+  const planner::Task start_task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
+  const mpc::Measurement m = mpc::measurementAtTaskStart(start_task);
+  bool clamped = false;
+  const planner::Goal goal = mpc::segmentGoal(m.com, mpc::UserGoal{2.0, 0.0, 0.0}, mpc::SegmentLimits{}, &clamped);
+  const planner::Task task = mpc::nextTask(nullptr, 0.0, m, m.com, goal, fx.flat, fx.gait, fx.model, fx.params);
+  planner::TrajectoryProblem problem(fx.model, fx.params, task);
+  const planner::SolveResult r = planner::solve(problem, init::naiveGuess(problem), fx.options);
+  ASSERT_TRUE(r.stats.converged);
+  const mpc::MpcPlan plan = solved(problem, r, 5.0, 0);
+  int checked = 0;
+  for (int i = 0; i < mpc::kNumFeet; ++i) {
+    const planner::FootSchedule s = plan.solution.schedule(i);
+    EXPECT_FALSE(mpc::swingInFlight(plan, i, 5.0 + s.lift_off - 0.01).valid) << "stance before lift-off";
+    for (double u : {0.1, 0.35, 0.65, 0.8, 0.97}) {  // not at the apex: the acceleration jumps there
+      const double t = 5.0 + s.lift_off + u * (s.touchdown - s.lift_off);
+      const mpc::FlightSwing f = mpc::swingInFlight(plan, i, t);
+      ASSERT_TRUE(f.valid) << "foot " << i << " at u " << u;
+      Vec3 p, v, a, pp, vp, ap, pm, vm, am;
+      f.sample(t, &p, &v, &a);
+      const planner::PlanSample ps = plan.sample(t);
+      EXPECT_LT((p - ps.foot_position[static_cast<size_t>(i)]).norm(), 1e-9);
+      EXPECT_LT((v - ps.foot_velocity[static_cast<size_t>(i)]).norm(), 1e-8);
+      EXPECT_LT((a - ps.foot_acceleration[static_cast<size_t>(i)]).norm(), 1e-6);
+      const double h = 1e-6;
+      f.sample(t + h, &pp, &vp, &ap);
+      f.sample(t - h, &pm, &vm, &am);
+      EXPECT_LT((v - (pp - pm) / (2 * h)).norm(), 1e-6);
+      EXPECT_LT((a - (vp - vm) / (2 * h)).norm(), 1e-4);
+      ++checked;
+    }
+    const mpc::FlightSwing f = mpc::swingInFlight(plan, i, 5.0 + 0.5 * (s.lift_off + s.touchdown));
+    EXPECT_FALSE(mpc::unevenUnder(f, *fx.flat, fx.model.foot_radius));
+    terrain::Box box;  // a 0.2 m step whose edge lies under the middle of the swing
+    const double edge = 0.5 * (f.p_lift.x() + f.p_touch.x());
+    box.center = Eigen::Vector3d(edge + 1.0, 0.0, 0.1);
+    box.size = Eigen::Vector3d(2.0, 4.0, 0.2);
+    const terrain::BoxTerrain step(0.0, {box});
+    EXPECT_TRUE(mpc::unevenUnder(f, step, fx.model.foot_radius));
+  }
+  EXPECT_EQ(checked, 4 * 5);
+}
+
+// A plan with a swing in flight samples that swing's path until its touchdown, its own solution
+// after it.
+TEST(FlightSwing, APlanSamplesTheKeptPathUntilTouchdown) {
+  mpc::FlightSwing f;
+  f.valid = true;
+  f.t_lift = 1.0;
+  f.t_touch = 1.4;
+  f.p_lift = Vec3(0.0, 0.1, 0.03);
+  f.p_apex = Vec3(0.15, 0.1, 0.33);
+  f.v_apex = Vec3(1.0, 0.0, 0.0);
+  f.p_touch = Vec3(0.3, 0.1, 0.23);
+  f.v_touch = Vec3(0.0, 0.0, -0.2);
+  Vec3 p, v, a;
+  f.sample(1.0, &p, &v, &a);
+  EXPECT_LT((p - f.p_lift).norm(), 1e-12);
+  EXPECT_LT(v.norm(), 1e-12);
+  f.sample(1.2, &p, &v, &a);
+  EXPECT_LT((p - f.p_apex).norm(), 1e-12);
+  EXPECT_LT((v - f.v_apex).norm(), 1e-12);
+  f.sample(1.4 - 1e-12, &p, &v, &a);
+  EXPECT_LT((p - f.p_touch).norm(), 1e-9);
+  EXPECT_LT((v - f.v_touch).norm(), 1e-9);
+  for (double t : {1.03, 1.17, 1.25, 1.36}) {
+    Vec3 pp, vp, ap, pm, vm, am;
+    const double h = 1e-6;
+    f.sample(t, &p, &v, &a);
+    f.sample(t + h, &pp, &vp, &ap);
+    f.sample(t - h, &pm, &vm, &am);
+    EXPECT_LT((v - (pp - pm) / (2 * h)).norm(), 1e-6) << t << ": " << v.transpose() << " fd " << ((pp - pm) / (2 * h)).transpose();
+    EXPECT_LT((a - (vp - vm) / (2 * h)).norm(), 1e-4) << t << ": " << a.transpose() << " fd " << ((vp - vm) / (2 * h)).transpose();
+  }
+  EXPECT_TRUE(f.covers(1.39));
+  EXPECT_FALSE(f.covers(1.4));
+  EXPECT_FALSE(f.covers(0.99));
+}

@@ -176,8 +176,9 @@ int main(int argc, char** argv) {
       std::printf("t %.3f qp %s it %3d |tau| %5.1f base z %.3f/%.3f x %.3f/%.3f modes", t, out.solved ? "ok " : "BAD",
                   out.iterations, out.tau.cwiseAbs().maxCoeff(), s.base_pos.z(), r.base_pos.z(), s.base_pos.x(), r.base_pos.x());
       for (int l = 0; l < 4; ++l) {
-        std::printf(" %c%c dz%+.3f", "SWR"[static_cast<int>(controller.contacts().mode(l))], s.foot_contact[static_cast<size_t>(l)] ? '*' : '.',
-                    cm.footPosition(l).z() - eff.foot_pos[static_cast<size_t>(l)].z());
+        std::printf(" %c%c dz%+.3f x%.3f/%.3f z%.3f", "SWR"[static_cast<int>(controller.contacts().mode(l))], s.foot_contact[static_cast<size_t>(l)] ? '*' : '.',
+                    cm.footPosition(l).z() - eff.foot_pos[static_cast<size_t>(l)].z(), cm.footPosition(l).x(),
+                    eff.foot_pos[static_cast<size_t>(l)].x(), cm.footPosition(l).z());
       }
       std::printf(" fz");
       for (int l = 0; l < 4; ++l) std::printf(" %5.0f/%5.0f", out.force[static_cast<size_t>(l)].z(), r.foot_force[static_cast<size_t>(l)].z());

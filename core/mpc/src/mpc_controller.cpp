@@ -150,6 +150,22 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
   plan->solution = r.solution;
   plan->touchdown_speed = touchdownSpeeds(r.solution);
   plan->start_feet = problem->task().feet;
+  // Feet in flight at t_next keep the path their swing was planned with, landing where and when
+  // this plan's fixed swing lands (nextTask took both from it).
+  if (prev)
+    for (int i = 0; i < kNumFeet; ++i) {
+      const size_t f = static_cast<size_t>(i);
+      if (plan->start_feet[f].phase != planner::FootPhase::kSwing) continue;
+      const FlightSwing fs = swingInFlight(*prev, i, t_next);
+      const planner::FootSchedule sch = r.solution.schedule(i);
+      // Same landing (time within a tick, place within 1 cm), else the planner's own cubic.
+      // Over flat ground the cubic is harmless and the closed loop was tuned with it: kept there.
+      if (fs.valid && std::abs(fs.t_touch - (t_next + sch.window_start)) < 1e-3 &&
+          (fs.p_touch - sch.stance1).norm() < 0.01 && unevenUnder(fs, *problem->task().terrain, model_.foot_radius)) {
+        plan->flight_swing[f] = fs;
+        plan->flight_swing[f].p_touch = sch.stance1;
+      }
+    }
   if (!(relative <= 1.0)) {
     report->reason = "violation " + std::to_string(violation) + " in " + group + " (" +
                      std::to_string(relative) + " x its limit, " + r.stats.status + ")";

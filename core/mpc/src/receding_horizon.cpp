@@ -381,6 +381,59 @@ std::array<double, kNumFeet> touchdownSpeeds(const planner::Solution& solution) 
   return v;
 }
 
+void FlightSwing::sample(double t, Vec3* p, Vec3* v, Vec3* a) const {
+  const double T = 0.5 * (t_touch - t_lift);
+  const bool first = t < t_lift + T;
+  const double u = std::clamp((t - (first ? t_lift : t_lift + T)) / T, 0.0, 1.0);
+  const Vec3 &x0 = first ? p_lift : p_apex, &x1 = first ? p_apex : p_touch;
+  const Vec3 v0 = first ? Vec3::Zero() : v_apex, v1 = first ? v_apex : v_touch;
+  const double u2 = u * u, u3 = u2 * u;
+  *p = (2 * u3 - 3 * u2 + 1) * x0 + T * (u3 - 2 * u2 + u) * v0 + (-2 * u3 + 3 * u2) * x1 + T * (u3 - u2) * v1;
+  *v = ((6 * u2 - 6 * u) * x0 + (-6 * u2 + 6 * u) * x1) / T + (3 * u2 - 4 * u + 1) * v0 + (3 * u2 - 2 * u) * v1;
+  *a = ((12 * u - 6) * x0 + (-12 * u + 6) * x1) / (T * T) + ((6 * u - 4) * v0 + (6 * u - 2) * v1) / T;
+}
+
+PlanSample MpcPlan::sample(double t) const {
+  PlanSample s = solution.sample(t - t0);
+  for (int i = 0; i < kNumFeet; ++i) {
+    const size_t k = static_cast<size_t>(i);
+    if (flight_swing[k].covers(t)) flight_swing[k].sample(t, &s.foot_position[k], &s.foot_velocity[k], &s.foot_acceleration[k]);
+  }
+  return s;
+}
+
+FlightSwing swingInFlight(const MpcPlan& plan, int foot, double t) {
+  const size_t k = static_cast<size_t>(foot);
+  if (plan.flight_swing[k].covers(t)) return plan.flight_swing[k];
+  FlightSwing f;
+  const planner::FootSchedule s = plan.solution.schedule(foot);
+  if (phaseAt(s, t - plan.t0) != PlanPhase::kSwing) return f;
+  const planner::ProblemLayout& L = plan.solution.layout();
+  const std::vector<double>& x = plan.solution.variables();
+  auto var = [&](int local) { return x[static_cast<size_t>(L.footVar(foot, local))]; };
+  f.valid = true;
+  f.t_lift = plan.t0 + s.lift_off;
+  f.t_touch = plan.t0 + s.touchdown;
+  f.p_lift = s.stance1;
+  f.p_touch = s.stance2;
+  f.p_apex = Vec3(var(planner::foot_var::kApexPos), var(planner::foot_var::kApexPos + 1), var(planner::foot_var::kApexPos + 2));
+  f.v_apex = Vec3(var(planner::foot_var::kApexVelXY), var(planner::foot_var::kApexVelXY + 1), 0.0);
+  f.v_touch = Vec3(0.0, 0.0, var(planner::foot_var::kTouchdownVz));
+  return f;
+}
+
+bool unevenUnder(const FlightSwing& swing, const terrain::Terrain& terrain, double foot_radius) {
+  double lo = 1e300, hi = -1e300;
+  const int n = 20;
+  for (int k = 0; k <= n; ++k) {
+    const Vec3 p = swing.p_lift + (swing.p_touch - swing.p_lift) * (static_cast<double>(k) / n);
+    const double h = terrain.clearanceSample(p.x(), p.y(), foot_radius).height;
+    lo = std::min(lo, h);
+    hi = std::max(hi, h);
+  }
+  return hi - lo > 0.01;
+}
+
 wbc::WbcReference toReference(const MpcPlan& plan, double t, const planner::PlannerModel& model) {
   const PlanSample s = plan.sample(t);
   wbc::WbcReference r;

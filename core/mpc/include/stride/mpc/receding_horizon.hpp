@@ -23,6 +23,20 @@ using planner::Vec2;
 using planner::Vec3;
 inline constexpr int kNumFeet = planner::kNumFeet;
 
+// A swing as it was planned before it lifted off (absolute times, apex at the middle): lift-off
+// at rest -> apex (horizontal velocity) -> touchdown, two cubic Hermite pieces like the
+// planner's. A swing in flight at a plan's start keeps this path: the planner re-optimizes only
+// what follows its landing and stands in for it with one cubic from the foot's state to the
+// touchdown, which cut the corner of a 0.20 m step's edge and caught the riser.
+struct FlightSwing {
+  bool valid = false;
+  double t_lift = 0.0, t_touch = 0.0;
+  Vec3 p_lift = Vec3::Zero(), p_apex = Vec3::Zero(), v_apex = Vec3::Zero(), p_touch = Vec3::Zero(),
+       v_touch = Vec3::Zero();
+  bool covers(double t) const { return valid && t >= t_lift && t < t_touch; }
+  void sample(double t, Vec3* p, Vec3* v, Vec3* a) const;
+};
+
 // A plan as the runtime holds it: a solution whose t = 0 is the absolute time t0 (runtime clock).
 struct MpcPlan {
   double t0 = 0.0;
@@ -30,11 +44,19 @@ struct MpcPlan {
   planner::Solution solution;
   std::array<double, kNumFeet> touchdown_speed{};  // planned downward speed at each foot's touchdown
   std::array<planner::FootState, kNumFeet> start_feet{};  // the task's feet (for swings in flight at t0)
+  std::array<FlightSwing, kNumFeet> flight_swing{};       // feet in flight at t0: their planned path
   double startTime() const { return t0; }
   double endTime() const { return t0 + solution.horizon(); }
   bool covers(double t) const { return solution.valid() && t >= t0 - 1e-9 && t <= endTime() + 1e-9; }
-  planner::PlanSample sample(double t) const { return solution.sample(t - t0); }
+  planner::PlanSample sample(double t) const;
 };
+
+// The path of foot i's swing in `plan` if the foot is in swing at time t (a swing the plan
+// planned, or one it kept from before), else invalid.
+FlightSwing swingInFlight(const MpcPlan& plan, int foot, double t);
+// Whether the terrain under the swing's line from lift-off to touchdown (widened by the foot,
+// Terrain::clearanceSample) varies by more than 1 cm.
+bool unevenUnder(const FlightSwing& swing, const terrain::Terrain& terrain, double foot_radius);
 
 // The robot now, in the planner's terms: CoM state (world) and feet (world) from the measured
 // base pose, joints and forward kinematics.

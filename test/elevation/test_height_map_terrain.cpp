@@ -68,3 +68,34 @@ TEST(HeightMapTerrain, StepIsRoundedOverTwoCellsAndCostPeaksAtIt) {
   EXPECT_GT(t.footholdCost(0.3, 0.0), 5.0 * t.footholdCost(0.6, 0.0));
   EXPECT_NE(t.describe().find("offset"), std::string::npos);
 }
+
+// The clearance grid (ProcessParams::clearance_radius_m): the filled map widened, so a swing
+// sample 4 cm before a 0.1 m step already sees its top; without it, the height itself.
+TEST(HeightMapTerrain, ClearanceIsTheMapWidenedByTheRadius) {
+  ElevationMap map(GridSpec{2.0, 2.0, 0.02}, FusionParams{});
+  std::vector<Eigen::Vector3f> pts;
+  for (int r = 0; r < map.rows(); ++r)
+    for (int c = 0; c < map.cols(); ++c) {
+      const double x = map.originX() + c * map.resolution(), y = map.originY() + r * map.resolution();
+      pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(x > 0.3 ? 0.1 : 0.0));
+    }
+  map.fuse(pts, Eigen::Vector3d(0, 0, 2), 0.0);
+  ProcessParams pp;
+  pp.clearance_radius_m = 0.04;
+  TerrainProcessor with(pp), without;
+  const HeightMapTerrain t(with.process(map, 0, 0, 0, 0)), plain(without.process(map, 0, 0, 0, 0));
+  EXPECT_NEAR(plain.clearanceSample(0.2, 0.0, 0.04).height, plain.height(0.2, 0.0), 1e-12);
+  EXPECT_NEAR(t.height(0.2, 0.0), 0.0, 2e-3);
+  EXPECT_NEAR(t.clearanceSample(0.2, 0.0, 0.04).height, 0.0, 2e-3) << "10 cm before the step: ground";
+  EXPECT_NEAR(t.clearanceSample(0.28, 0.0, 0.04).height, 0.1, 2e-3) << "2 cm before the step: its top";
+  // 4 cm before it, the widened grid's last high cell: the B-spline gives 5/6 of the step there.
+  EXPECT_GT(t.clearanceSample(0.26, 0.0, 0.04).height, 0.08);
+  EXPECT_LT(t.height(0.26, 0.0), 0.02);
+  // The widened grid is a B-spline too: its derivatives match central differences.
+  const double h = 1e-6;
+  for (double x = 0.1; x < 0.4; x += 0.013) {
+    const stride::terrain::HeightSample s = t.clearanceSample(x, 0.01, 0.04);
+    const double fd = (t.clearanceSample(x + h, 0.01, 0.04).height - t.clearanceSample(x - h, 0.01, 0.04).height) / (2 * h);
+    EXPECT_NEAR(s.gradient.x(), fd, 1e-6 * std::max(1.0, std::abs(fd)));
+  }
+}

@@ -29,7 +29,8 @@ void basis(double t, double b[4], double db[4], double ddb[4]) {
 HeightMapTerrain::HeightMapTerrain(std::shared_ptr<const TerrainSnapshot> snapshot, double offset_m)
     : snap_(std::move(snapshot)), offset_(offset_m) {
   if (!snap_ || snap_->rows < 4 || snap_->cols < 4 || snap_->filled.size() != static_cast<size_t>(snap_->rows * snap_->cols) ||
-      snap_->cost.size() != snap_->filled.size() || (!snap_->foot.empty() && snap_->foot.size() != snap_->filled.size())) {
+      snap_->cost.size() != snap_->filled.size() || (!snap_->foot.empty() && snap_->foot.size() != snap_->filled.size()) ||
+      (!snap_->clearance.empty() && snap_->clearance.size() != snap_->filled.size())) {
     throw std::invalid_argument("HeightMapTerrain: snapshot missing or its grids are inconsistent");
   }
 }
@@ -72,6 +73,12 @@ Eigen::Vector2d HeightMapTerrain::heightGradient(double x, double y) const { ret
 Eigen::Matrix2d HeightMapTerrain::heightHessian(double x, double y) const { return evalSpline(heights(), x, y).hessian; }
 terrain::HeightSample HeightMapTerrain::sample(double x, double y) const {
   terrain::HeightSample s = evalSpline(heights(), x, y);
+  s.height += offset_;
+  return s;
+}
+terrain::HeightSample HeightMapTerrain::clearanceSample(double x, double y, double /*radius*/) const {
+  if (snap_->clearance.empty()) return sample(x, y);
+  terrain::HeightSample s = evalSpline(snap_->clearance, x, y);
   s.height += offset_;
   return s;
 }

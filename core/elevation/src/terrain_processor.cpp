@@ -190,6 +190,13 @@ std::shared_ptr<const TerrainSnapshot> TerrainProcessor::process(const Elevation
       }
   }
   const cv::Mat filled(s.rows, s.cols, CV_32F, s.filled.data());
+  if (params_.clearance_radius_m > 0.0) {
+    const int k = static_cast<int>(std::ceil(params_.clearance_radius_m / s.resolution - 1e-9));
+    s.clearance.resize(n);
+    cv::Mat widened(s.rows, s.cols, CV_32F, s.clearance.data());
+    cv::dilate(filled, widened, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * k + 1, 2 * k + 1)),
+               cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  }
   s.smooth.resize(n);
   cv::Mat smooth(s.rows, s.cols, CV_32F, s.smooth.data());
   const double sigma_cells = params_.smooth_sigma_m / s.resolution;

@@ -98,6 +98,8 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
     // Planner heights from the filled map. The foot-sphere resting height
     // (process.foot_radius_m = robot_.footRadius()) is available; on step_up_0.20 it did not get
     // the trot up the step (the swing still caught on the riser) and is left off.
+    // Swings keep above the map widened by the foot and 1 cm (the planner's swing path rows).
+    pc.pipeline.process.clearance_radius_m = robot_.footRadius() + planner::PlannerParams{}.swing_path_margin;
     auto pose = [this](double at, PerceptionPose* p) {
       wbc::WbcState s;
       if (options_.lockstep && !history_.waitFor(at)) return false;

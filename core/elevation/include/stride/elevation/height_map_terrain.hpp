@@ -21,6 +21,9 @@ class HeightMapTerrain final : public terrain::Terrain {
   Eigen::Vector2d heightGradient(double x, double y) const override;
   Eigen::Matrix2d heightHessian(double x, double y) const override;
   terrain::HeightSample sample(double x, double y) const override;
+  // From the snapshot's clearance grid when it has one (widened by the processor's
+  // clearance_radius_m, whatever radius is asked), else the height.
+  terrain::HeightSample clearanceSample(double x, double y, double radius) const override;
   double footholdCost(double x, double y) const override;
   Eigen::Vector2d footholdCostGradient(double x, double y) const override;
   std::string describe() const override;

@@ -33,6 +33,9 @@ struct ProcessParams {
   // height minus the radius): the filled map dilated by a spherical cap, so a foot next to a
   // riser sits on the corner, and swings are kept off edges by the foot's size. 0: the filled map.
   double foot_radius_m = 0.0;
+  // > 0: also a clearance grid, the filled map's maximum over a disc of this radius, which the
+  // planner's swing samples keep above (Terrain::clearanceSample): the foot radius plus a margin.
+  double clearance_radius_m = 0.0;
 };
 
 // An immutable, self-contained terrain snapshot: it crosses from the perception thread to the
@@ -47,6 +50,7 @@ struct TerrainSnapshot {
   std::vector<uint8_t> known;   // 1 where raw is measured
   std::vector<float> filled;    // holes filled (every cell finite)
   std::vector<float> foot;      // foot-sphere resting height (empty unless foot_radius_m > 0)
+  std::vector<float> clearance; // filled map widened by clearance_radius_m (empty unless > 0)
   std::vector<float> smooth;    // smoothed filled map
   std::vector<float> slope;     // |grad smooth|
   std::vector<float> cost;      // foothold cost

@@ -30,3 +30,25 @@ TEST(WalkGait, WalkReachesAGoalThreeMetresAheadAndStopsThere) {
   EXPECT_GT(o.value("mpc_at_goal_cycles", 0), 0);
   EXPECT_LT(j.value("max_joint_speed_last_s", 99.0), 0.5);
 }
+
+// Issue #6's 0.20 m step, down, walked on the scenario's true terrain (no depth, so the lockstep
+// run is deterministic): the swing path rows keep the swings off the edge, the planned footholds
+// keep >= 3 cm from it. Measured when added: goal at 22.4 s, no body contact, 19 of 204 cycles
+// fall back (not yet the flat walk's < 2%), footholds >= 4.9 cm from the edge; ~45 s of wall time.
+TEST(WalkGait, WalkGoesDownATwentyCentimetreStepWithoutAFall) {
+  const SilRun r = sil("--scenario " + scenario("step_down_0.20.yaml") + " --no-depth --gait walk --duration 30");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  const auto& o = j["onboard"];
+  const double edge = o["min_planned_foothold_edge_distance_m"].is_number() ? o["min_planned_foothold_edge_distance_m"].get<double>() : -1.0;
+  std::printf("walk down 0.20 m: reached %d at %s s, fell %d (%s), final %s, cycles %d replans %d fallbacks %d, "
+              "planned footholds %d, min distance to the edge %.3f m\n",
+              j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
+              j.value("fell_reason", "").c_str(), j["sim"]["final_base"].dump().c_str(), o.value("mpc_cycles", 0),
+              j.value("replans", 0), j.value("fallbacks", 0), o.value("planned_footholds", 0), edge);
+  EXPECT_FALSE(j.value("fell", true)) << j.value("fell_reason", "");
+  EXPECT_TRUE(j.value("reached_goal", false)) << "final base " << j["sim"]["final_base"].dump();
+  EXPECT_GT(o.value("planned_footholds", 0), 20);
+  EXPECT_GE(edge, 0.03) << "planned footholds at least 3 cm from the edge";
+  EXPECT_EQ(j.value("replans", 0) + j.value("fallbacks", 0), o.value("mpc_cycles", -1));
+}

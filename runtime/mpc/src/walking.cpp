@@ -53,6 +53,9 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   // knees into the 80 N m torque limit (measured with stride_walk_debug).
   params_.w_base_height = 10.0;
   params_.w_base_attitude = 10.0;
+  // Measured in lockstep on step_down_0.20 (walk, true terrain): at 40 m/s^2 the walk reaches its
+  // goal without a body contact; at 60 and 80 a shank touches the edge.
+  params_.swing_path_max_vertical_acceleration = 40.0;
   mpc::MpcConfig cfg;
   cfg.gait = preset_.gait;
   cfg.limits.max_distance = preset_.max_speed_mps * preset_.gait.horizon;

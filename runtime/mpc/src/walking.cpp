@@ -53,6 +53,9 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   // knees into the 80 N m torque limit (measured with stride_walk_debug).
   params_.w_base_height = 10.0;
   params_.w_base_attitude = 10.0;
+  // Measured in lockstep on step_down_0.20 (walk, true terrain): at 40 m/s^2 the walk reaches its
+  // goal without a body contact; at 60 and 80 a shank touches the edge.
+  params_.swing_path_max_vertical_acceleration = 40.0;
   mpc::MpcConfig cfg;
   cfg.gait = preset_.gait;
   cfg.limits.max_distance = preset_.max_speed_mps * preset_.gait.horizon;
@@ -98,6 +101,8 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
     // Planner heights from the filled map. The foot-sphere resting height
     // (process.foot_radius_m = robot_.footRadius()) is available; on step_up_0.20 it did not get
     // the trot up the step (the swing still caught on the riser) and is left off.
+    // Swings keep above the map widened by the foot and 1 cm (the planner's swing path rows).
+    pc.pipeline.process.clearance_radius_m = robot_.footRadius() + planner::PlannerParams{}.swing_path_margin;
     auto pose = [this](double at, PerceptionPose* p) {
       wbc::WbcState s;
       if (options_.lockstep && !history_.waitFor(at)) return false;

@@ -54,6 +54,15 @@ struct PlannerParams {
   double max_apex_height = 0.12;  // apex at most this far above the terrain: a higher swing in the
                                   // same time needs leg accelerations the 80 N m joints cannot give
   double swing_clearance = 0.01;  // elsewhere in swing (sampled at the middle of each swing polynomial)
+  // Where the terrain under a foot's swing region varies by more than swing_path_activation, the
+  // swing is also sampled along its whole path against the terrain widened by the foot radius
+  // plus swing_path_margin, and the apex bound counts from the higher foothold (swing_path.hpp).
+  double swing_path_margin = 0.01;
+  double swing_path_activation = 0.01;
+  // m/s^2: a flat trot's 8 cm swings need ~21. At 40 the plans of trot_step_up_box leave a 187 N
+  // dynamics residual between samples (test_planner_solve allows 128) and trot_2.4s_step_0.2m
+  // takes 199 of its 200 iterations; at 60 they pass (the walking stack sets 40, see walking.cpp).
+  double swing_path_max_vertical_acceleration = 60.0;
   double max_touchdown_speed = 0.5;  // m/s downward allowed at touchdown (Sec. III-F); 0: vz = 0
   double max_pitch_roll = 1.0;    // rad, bound on roll and pitch (Euler singularity at pi/2)
   int force_polys_per_stance = 3; // 3 free nodes per stance (2 mid-motion), zero at contact switches

@@ -23,7 +23,12 @@ struct TerrainProcessor::Impl {
   Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> solver;
 };
 
-TerrainProcessor::TerrainProcessor(const ProcessParams& params) : params_(params), impl_(std::make_unique<Impl>()) {}
+TerrainProcessor::TerrainProcessor(const ProcessParams& params) : params_(params), impl_(std::make_unique<Impl>()) {
+  // OpenCV's own worker threads off (process-wide): they inherited the perception thread's
+  // SCHED_FIFO but not where it runs, and spun on the WBC's CPU (with cv::dilate: WBC misses 0.01%
+  // -> 4%, the simulator's steps late 854 times in a minute). The maps here are 200 x 200 cells.
+  cv::setNumThreads(0);
+}
 TerrainProcessor::~TerrainProcessor() = default;
 
 namespace {

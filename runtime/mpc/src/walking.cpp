@@ -54,8 +54,10 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   params_.w_base_height = 10.0;
   params_.w_base_attitude = 10.0;
   // Measured in lockstep on step_down_0.20 (walk, true terrain): at 40 m/s^2 the walk reaches its
-  // goal without a body contact; at 60 and 80 a shank touches the edge.
-  params_.swing_path_max_vertical_acceleration = 40.0;
+  // goal without a body contact; at 60 and 80 a shank touches the edge. The walk only: the trot
+  // at 40 on the perceived map (where the rows are active, its noise > 1 cm) made the real-time
+  // WBC miss 0.7-4% of its ticks (0.02-0.05% at the planner's default 60, in A/B runs).
+  if (options_.scenario.gait == scenario::Gait::Walk) params_.swing_path_max_vertical_acceleration = 40.0;
   mpc::MpcConfig cfg;
   cfg.gait = preset_.gait;
   cfg.limits.max_distance = preset_.max_speed_mps * preset_.gait.horizon;

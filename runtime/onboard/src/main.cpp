@@ -41,6 +41,8 @@ const char* kUsage =
     "  --depth-dropout S,D          fault injection: the perception discards depth stamped in [S, S+D)\n"
     "Real time (--mode realtime; the same threads as lockstep, only the clock differs):\n"
     "  --wbc-cpu N, --mpc-cpu N     pin the WBC / MPC thread to a CPU (default: not pinned)\n"
+    "  --perception-cpu N           pin the perception thread (default: the MPC's CPU when given,\n"
+    "                               so that it stays off the WBC's)\n"
     "  --no-rt                      do not ask for SCHED_FIFO (default: WBC 80 > MPC 60 > perception 40)\n"
     "  --no-stop-at-goal            keep trotting in place at the goal (default: stop there and stand)\n"
     "  --delay-compensation auto|off|MS  actuation delay the WBC predicts its state through (default auto:\n"
@@ -73,7 +75,7 @@ int main(int argc, char** argv) {
   int max_iter = 0;
   std::string perception = "auto";
   double dropout_from = -1.0, dropout_for = 0.0;
-  int mpc_cpu = -1;
+  int mpc_cpu = -1, perception_cpu = -1;
   bool realtime_priorities = true;
   bool stop_at_goal = true;
   for (int i = 1; i < argc; ++i) {
@@ -119,6 +121,7 @@ int main(int argc, char** argv) {
     }
     else if (opt == "--wbc-cpu") cfg.loop.cpu = static_cast<int>(number(opt, value(), 0, 1023));
     else if (opt == "--mpc-cpu") mpc_cpu = static_cast<int>(number(opt, value(), 0, 1023));
+    else if (opt == "--perception-cpu") perception_cpu = static_cast<int>(number(opt, value(), 0, 1023));
     else if (opt == "--delay-compensation") {
       const std::string v = value();
       if (v == "auto") cfg.loop.delay_compensation = WbcLoopOptions::DelayCompensation::Auto;
@@ -159,6 +162,7 @@ int main(int argc, char** argv) {
         o.solver_csv = solver_csv;
         o.cycle_csv = cycle_csv;
         o.mpc_cpu = mpc_cpu;
+        o.perception_cpu = perception_cpu >= 0 ? perception_cpu : mpc_cpu;
         if (!realtime_priorities) o.mpc_rt_priority = o.perception_rt_priority = 0;
         o.lmtr_model = lmtr_model;
         o.perception = perception == "on"    ? WalkingOptions::Perception::On

@@ -301,9 +301,9 @@ std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, co
     for (int d = 0; d < 3; ++d) b[planner::foot_var::kStance2Pos + d] = sp.stance2[d];
   }
   // The other feet's new footholds: the naive guess put them at nominal under its straight line
-  // to the goal, not under this base. Where the two differ (the base continues the previous
-  // plan's motion) the hind feet ended outside their range of motion at the horizon's end (guess
-  // violations of 10-2000 there, in real time and lockstep alike). Re-placed under this base.
+  // to the goal, not under this base (which continues the previous plan's motion); re-placed
+  // under this base. Measured only together with the two fixes above (lockstep trot: worst
+  // guess violation 222 -> 16.4, none in range of motion), not on its own.
   const terrain::Terrain& ter = *L.terrain;
   auto baseAt = [&](double t) {
     const double u = std::clamp(t / dt, 0.0, static_cast<double>(N));

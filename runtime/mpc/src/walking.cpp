@@ -54,9 +54,10 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   params_.w_base_height = 10.0;
   params_.w_base_attitude = 10.0;
   // Measured in lockstep on step_down_0.20 (walk, true terrain): at 40 m/s^2 the walk reaches its
-  // goal without a body contact; at 60 and 80 a shank touches the edge. The walk only: the trot
-  // at 40 on the perceived map (where the rows are active, its noise > 1 cm) made the real-time
-  // WBC miss 0.7-4% of its ticks (0.02-0.05% at the planner's default 60, in A/B runs).
+  // goal without a body contact; at 60 and 80 a shank touches the edge. The walk only: with the
+  // trot at 40 on the perceived map (where the rows are active, its noise > 1 cm) the real-time
+  // WBC missed 0.7-4% of its ticks in four runs, at the planner's default 60 0.02-0.05% in two
+  // 20 s runs (later 60 s runs: 0.24-1.4%, in bursts, so not the only cause).
   if (options_.scenario.gait == scenario::Gait::Walk) params_.swing_path_max_vertical_acceleration = 40.0;
   mpc::MpcConfig cfg;
   cfg.gait = preset_.gait;

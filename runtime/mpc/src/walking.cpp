@@ -73,6 +73,10 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   rc.start_s = options_.start_s;
   rc.lockstep = options_.lockstep;
   rc.cold_start_lead_s = options_.lockstep ? 0.0 : options_.cold_start_lead_s;
+  // The walk refreshes its target to the last iteration: with the cut-off at 70% the walk down
+  // the 0.20 m step fell at 6.6 s (lockstep; with none: reached, 4 of 187 fallbacks); the trot
+  // keeps it (5 cm terrain offset: 3 of 3 seeds reached with it, 1 of 3 without).
+  if (options_.scenario.gait == scenario::Gait::Walk) rc.refresh_budget_fraction = 1.0;
   rc.stop_at_goal = options_.stop_at_goal;
   rc.mpc = cfg;
   for (const auto& f : options_.scenario.faults.solver_failures) rc.forced_failures.push_back({f.start_s, f.cycles});

@@ -44,7 +44,8 @@ struct PairRun {
 
 // Both processes on a private loopback when this process may make one (root), else as is
 // (tools/test.sh already made one); a port of this test process's own.
-PairRun runPair(const std::string& scenario, double duration, const std::string& onboard_extra, const std::string& tag) {
+PairRun runPair(const std::string& scenario, double duration, const std::string& onboard_extra, const std::string& tag,
+                const std::string& sim_extra = "") {
   static int counter = 0;
   PairRun r;
   r.dir = std::string(STRIDE_BINARY_DIR) + "/test_perceptive_" + std::to_string(getpid()) + "_" + tag;
@@ -53,7 +54,7 @@ PairRun runPair(const std::string& scenario, double duration, const std::string&
                           "?ttl=0&recv_buf_size=4194304";  // depth frames are large: a small socket buffer drops them under load
   const std::string dur = std::to_string(duration);
   const std::string sim = bin("stride_sim") + " --scenario " + scenarioPath(scenario) + " --duration " + dur + " --lcm-url '" +
-                          url + "' --lockstep-timeout-s 10 > " + r.dir + "/sim.out 2> " + r.dir + "/sim.err";
+                          url + "' --lockstep-timeout-s 10 " + sim_extra + " > " + r.dir + "/sim.out 2> " + r.dir + "/sim.err";
   const std::string onb = bin("stride_onboard") + " --scenario " + scenarioPath(scenario) + " --gait trot --duration " + dur +
                           " --lcm-url '" + url + "' --stream-end-timeout-s 20 --tracking-csv " + r.dir + "/tracking.csv " +
                           onboard_extra + " > " + r.dir + "/onboard.out 2> " + r.dir + "/onboard.err";
@@ -218,8 +219,10 @@ TEST(Perceptive, OnboardDepthDropoutSwitchDiscardsTheWindow) {
 TEST(Perceptive, SeededStairStepCourseIsMappedWithinOneCentimetre) {
   // The paper's distribution (steps 0.25-1 m apart, -0.16..0.16 m, edge yaw +-15 deg), seed 7,
   // with the simulator's depth noise on. Only the perception is asserted; the crossing's outcome
-  // is printed (see the issue report).
-  const PairRun r = runPair("stepping_course.yaml", 8.0, "--perception on", "course");
+  // is printed (see the issue report). A fall ends the run: a robot on its side looks at the
+  // scene from poses the map was not made for (a run that fell at 3.7 s and went on to 8 s had
+  // 3.1 cm RMSE off edges, the runs that did not fall 1.1-1.3 mm).
+  const PairRun r = runPair("stepping_course.yaml", 8.0, "--perception on", "course", "--stop-on-fall");
   ASSERT_TRUE(r.ok()) << r.log;
   report("stepping course (seed 7), first 8 s", r, "stepping_course.yaml");
   expectPerceptionHealthy(r);

@@ -1,6 +1,7 @@
 #pragma once
 // Runs stride_sil for the SIL tests and parses its report (the last JSON line of its output).
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
@@ -48,8 +49,23 @@ inline SilRun sil(const std::string& args) {
   return r;
 }
 
+// What every walk to a goal must show: no fall, the goal reached, tracked closely, and every
+// planning cycle either a new plan or a counted fallback, under 2% of them fallbacks. Planning
+// cycles only: at the goal the MPC stops replanning.
+inline void expectPlannedWalkToGoal(const nlohmann::json& j, int min_cycles) {
+  EXPECT_FALSE(j["fell"].get<bool>()) << j["fell_reason"];
+  EXPECT_TRUE(j["reached_goal"].get<bool>()) << "final base " << j["sim"]["final_base"].dump();
+  EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.03);
+  EXPECT_LT(j["base_rot_rmse_deg"].get<double>(), 3.0);
+  const int cycles = j["onboard"]["mpc_cycles"].get<int>();
+  EXPECT_GT(cycles, min_cycles);
+  EXPECT_EQ(j["replans"].get<int>() + j["fallbacks"].get<int>(), cycles);
+  EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
+}
+
 }  // namespace stride_sil_test
 
+using stride_sil_test::expectPlannedWalkToGoal;
 using stride_sil_test::scenario;
 using stride_sil_test::sil;
 using stride_sil_test::SilRun;

@@ -48,15 +48,8 @@ TEST(WalkGait, WalkReachesAGoalOneMetreSidewaysTurnedNinetyDegrees) {
               j["solve_ms"].value("p50", 0.0));
   EXPECT_EQ(j.value("gait", ""), "walk");
   EXPECT_DOUBLE_EQ(o.value("horizon_s", 0.0), 3.0);
-  EXPECT_FALSE(j.value("fell", true)) << j.value("fell_reason", "");
-  EXPECT_TRUE(j.value("reached_goal", false)) << "final base " << j["sim"]["final_base"].dump();
+  expectPlannedWalkToGoal(j, 100);  // about 14 s of walking at 10 Hz
   EXPECT_LT(std::abs(j["sim"].value("goal_yaw_error_deg", 999.0)), 5.0);
-  EXPECT_LT(j.value("base_pos_rmse_m", 1.0), 0.03);
-  EXPECT_LT(j.value("base_rot_rmse_deg", 99.0), 3.0);
-  const int cycles = o.value("mpc_cycles", 0);
-  EXPECT_GT(cycles, 100) << "about 14 s of walking at 10 Hz";
-  EXPECT_EQ(j.value("replans", 0) + j.value("fallbacks", 0), cycles);
-  EXPECT_LE(j.value("fallbacks", 999), cycles / 50) << "under 2% of the cycles fall back";
   EXPECT_GE(o.value("goal_arrivals", 0), 1);
 }
 

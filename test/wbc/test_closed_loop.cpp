@@ -35,6 +35,34 @@ double smooth(double x) {
   return x * x * (3 - 2 * x);
 }
 
+// Starts the stand reference at the first state; *foot0: where the lifted leg's foot is, *base_shift:
+// 70% of the way over the support triangle of the other three feet (reached before lifting).
+void startStandForThreeLegs(WholeBodyController& wbc, StandReference& stand, const WbcState& s, int leg, Vec3* foot0,
+                            Vec3* base_shift) {
+  const auto& model = wbc.updateModel(s);
+  FootArray feet;
+  for (int l = 0; l < kNumLegs; ++l) feet[l] = model.footPosition(l);
+  stand.start(s.time, s, feet);
+  *foot0 = feet[leg];
+  *base_shift = Vec3((feet[1].x() + feet[2].x() + feet[3].x()) / 3 - stand.nominalBasePos().x(),
+                     (feet[1].y() + feet[2].y() + feet[3].y()) / 3 - stand.nominalBasePos().y(), 0.0) * 0.7;
+}
+
+stride_lcm::joint_command_t torqueCommand(const WbcOutput& out, std::int64_t seq, std::int64_t state_seq) {
+  stride_lcm::joint_command_t c{};
+  c.seq = seq;
+  c.state_seq = state_seq;
+  c.mode = stride_lcm::joint_command_t::MODE_TORQUE_PD;
+  for (int j = 0; j < kNumJoints; ++j) {
+    c.tau_ff[j] = out.tau[j];
+    c.q_des[j] = out.q_des[j];
+    c.qd_des[j] = out.qd_des[j];
+    c.kp[j] = out.kp[j];
+    c.kd[j] = out.kd[j];
+  }
+  return c;
+}
+
 }  // namespace
 
 TEST(WbcClosedLoop, LateTouchdownIsRegainedOnThreeLegs) {
@@ -57,16 +85,7 @@ TEST(WbcClosedLoop, LateTouchdownIsRegainedOnThreeLegs) {
   for (int k = 0; k <= static_cast<int>(3.0 / 0.0025); ++k) {
     const auto& m = simulator.state();
     const WbcState s = toState(m);
-    if (!stand.started()) {
-      const auto& model = wbc.updateModel(s);
-      FootArray feet;
-      for (int l = 0; l < kNumLegs; ++l) feet[l] = model.footPosition(l);
-      stand.start(s.time, s, feet);
-      foot0 = feet[leg];
-      // Over the support triangle of the other three feet before lifting.
-      base_shift = Vec3((feet[1].x() + feet[2].x() + feet[3].x()) / 3 - stand.nominalBasePos().x(),
-                        (feet[1].y() + feet[2].y() + feet[3].y()) / 3 - stand.nominalBasePos().y(), 0.0) * 0.7;
-    }
+    if (!stand.started()) startStandForThreeLegs(wbc, stand, s, leg, &foot0, &base_shift);
     WbcReference r;
     stand.sample(s.time, &r);
     const double t = s.time;
@@ -96,17 +115,7 @@ TEST(WbcClosedLoop, LateTouchdownIsRegainedOnThreeLegs) {
       touched_after_regain = true;
       touch_time = t;
     }
-    stride_lcm::joint_command_t c{};
-    c.seq = ++seq;
-    c.state_seq = m.seq;
-    c.mode = stride_lcm::joint_command_t::MODE_TORQUE_PD;
-    for (int j = 0; j < kNumJoints; ++j) {
-      c.tau_ff[j] = out.tau[j];
-      c.q_des[j] = out.q_des[j];
-      c.qd_des[j] = out.qd_des[j];
-      c.kp[j] = out.kp[j];
-      c.kd[j] = out.kd[j];
-    }
+    const stride_lcm::joint_command_t c = torqueCommand(out, ++seq, m.seq);
     ASSERT_EQ(simulator.accept(c, m.seq, m.seq), sim::CommandVerdict::Accepted);
     simulator.tick();
   }
@@ -145,15 +154,7 @@ double kneeDepthReachingOutOfWorkspace(const WbcGains& gains, bool* fell) {
   for (int k = 0; k <= static_cast<int>(2.5 / 0.0025); ++k) {
     const auto& m = simulator.state();
     const WbcState s = toState(m);
-    if (!stand.started()) {
-      const auto& model = wbc.updateModel(s);
-      FootArray feet;
-      for (int l = 0; l < kNumLegs; ++l) feet[l] = model.footPosition(l);
-      stand.start(s.time, s, feet);
-      foot0 = feet[leg];
-      base_shift = Vec3((feet[1].x() + feet[2].x() + feet[3].x()) / 3 - stand.nominalBasePos().x(),
-                        (feet[1].y() + feet[2].y() + feet[3].y()) / 3 - stand.nominalBasePos().y(), 0.0) * 0.7;
-    }
+    if (!stand.started()) startStandForThreeLegs(wbc, stand, s, leg, &foot0, &base_shift);
     WbcReference r;
     stand.sample(s.time, &r);
     r.base_pos += smooth((s.time - 0.5) / 0.6) * base_shift;
@@ -166,17 +167,7 @@ double kneeDepthReachingOutOfWorkspace(const WbcGains& gains, bool* fell) {
     }
     const WbcOutput& out = wbc.tick(s, r);
     if (ts >= 0) min_depth = std::min(min_depth, side * s.q[3 * leg + 2]);
-    stride_lcm::joint_command_t c{};
-    c.seq = ++seq;
-    c.state_seq = m.seq;
-    c.mode = stride_lcm::joint_command_t::MODE_TORQUE_PD;
-    for (int j = 0; j < kNumJoints; ++j) {
-      c.tau_ff[j] = out.tau[j];
-      c.q_des[j] = out.q_des[j];
-      c.qd_des[j] = out.qd_des[j];
-      c.kp[j] = out.kp[j];
-      c.kd[j] = out.kd[j];
-    }
+    const stride_lcm::joint_command_t c = torqueCommand(out, ++seq, m.seq);
     if (simulator.accept(c, m.seq, m.seq) != sim::CommandVerdict::Accepted) break;
     simulator.tick();
   }

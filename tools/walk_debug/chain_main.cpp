@@ -137,7 +137,8 @@ int main(int argc, char** argv) {
     problem = std::make_unique<planner::TrajectoryProblem>(model, params, task);
     const std::vector<double> x0 = mpc::heuristicGuess(*problem, plan.get(), t_next);
     std::string gg, fg;
-    const double v0 = problem->maxViolation(x0.data(), &gg);
+    double v0 = 0.0;
+    gg = problem->describeWorstViolation(x0.data(), &v0);
     const planner::SolveResult t = planner::solve(*problem, x0, test, nullptr, reuse_duals ? &duals : nullptr);
     problem->maxViolation(t.point.x.data(), &fg);
     const bool ok = t.stats.final_inf_pr <= accept;
@@ -145,7 +146,6 @@ int main(int argc, char** argv) {
     viol.push_back(t.stats.final_inf_pr);
     ms.push_back(t.stats.solve_ms);
     guess.push_back(v0);
-    gg = problem->describeWorstViolation(x0.data());
     std::printf("cycle %2d: guess %.3g (%s) -> %d it %.3g (%s) %s, %.0f ms; inf_pr per iteration:", k, v0, gg.c_str(),
                 t.stats.iterations, t.stats.final_inf_pr, fg.c_str(), ok ? "ok" : "REJECT", t.stats.solve_ms);
     for (const auto& it : t.stats.per_iteration) std::printf(" %.2g", it.inf_pr);

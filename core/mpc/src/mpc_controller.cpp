@@ -118,8 +118,7 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
     return nullptr;
   }
   report->init_ms = msSince(t_init);
-  report->guess_inf_pr = problem->maxViolation(x0.data(), &report->guess_worst_group);
-  report->guess_worst_detail = problem->describeWorstViolation(x0.data());
+  report->guess_worst_detail = problem->describeWorstViolation(x0.data(), &report->guess_inf_pr, &report->guess_worst_group);
   report->variables = problem->numVariables();
   report->constraints = problem->numConstraints();
 

@@ -692,15 +692,15 @@ void TrajectoryProblem::jacobianValues(const double* x, double* values) const {
   impl_->evalAll(x, impl_->g_scratch.data(), &w);
 }
 
-double TrajectoryProblem::maxViolation(const double* x, std::string* group) const {
+int TrajectoryProblem::worstRow(const double* x, double* worst, std::string* group) const {
   std::vector<double> g(num_rows_);
   constraints(x, g.data());
-  double worst = 0.0;
+  *worst = 0.0;
   int worst_row = -1;
   for (int r = 0; r < num_rows_; ++r) {
     const double v = std::max({impl_->g_lo[r] - g[r], g[r] - impl_->g_hi[r], 0.0});
-    if (v > worst) {
-      worst = v;
+    if (v > *worst) {
+      *worst = v;
       worst_row = r;
     }
   }
@@ -709,29 +709,25 @@ double TrajectoryProblem::maxViolation(const double* x, std::string* group) cons
     for (const auto& gr : groups_)
       if (worst_row >= gr.begin && worst_row < gr.begin + gr.count) *group = gr.name;
   }
+  return worst_row;
+}
+
+double TrajectoryProblem::maxViolation(const double* x, std::string* group) const {
+  double worst = 0.0;
+  worstRow(x, &worst, group);
   return worst;
 }
 
-std::string TrajectoryProblem::describeWorstViolation(const double* x) const {
-  std::vector<double> g(num_rows_);
-  constraints(x, g.data());
+std::string TrajectoryProblem::describeWorstViolation(const double* x, double* worst_out, std::string* group_out) const {
   double worst = 0.0;
-  int worst_row = -1;
-  for (int r = 0; r < num_rows_; ++r) {
-    const double v = std::max({impl_->g_lo[r] - g[r], g[r] - impl_->g_hi[r], 0.0});
-    if (v > worst) {
-      worst = v;
-      worst_row = r;
-    }
-  }
+  std::string name;
+  const int worst_row = worstRow(x, &worst, &name);
+  if (worst_out) *worst_out = worst;
+  if (group_out) *group_out = name;
   if (worst_row < 0) return "feasible";
-  std::string name = "?";
   int offset = 0;
   for (const auto& gr : groups_)
-    if (worst_row >= gr.begin && worst_row < gr.begin + gr.count) {
-      name = gr.name;
-      offset = worst_row - gr.begin;
-    }
+    if (worst_row >= gr.begin && worst_row < gr.begin + gr.count) offset = worst_row - gr.begin;
   char buf[160];
   if (name == "range_of_motion" && offset < static_cast<int>(impl_->rom.size())) {
     const auto& smp = impl_->rom[static_cast<size_t>(offset)];

@@ -15,6 +15,15 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     // One step per foot per horizon: a 0.3 m step (the paper's walk) every 3 s.
     p.max_speed_mps = 0.1;
     p.max_iterations = 30;
+    // Refreshes to the last iteration: with the trot's 70% cut-off the walk down the 0.20 m step
+    // fell at 6.6 s (lockstep; with none: reached, 4 of 187 fallbacks).
+    p.refresh_budget_fraction = 1.0;
+    // Measured in lockstep on step_down_0.20 (true terrain): at 40 m/s^2 the walk reaches its goal
+    // without a body contact; at 60 and 80 a shank touches the edge. The trot keeps the planner's
+    // 60: at 40 on the perceived map (where the rows are active, its noise > 1 cm) the real-time
+    // WBC missed 0.7-4% of its ticks in four runs, at 60 0.02-0.05% in two 20 s runs (later 60 s
+    // runs: 0.24-1.4%, in bursts, so not the only cause).
+    p.swing_max_vertical_acceleration = 40.0;
   } else {
     // Trot: diagonal pairs (LF+RH, RF+LH) half a cycle apart, 0.3 s swings.
     p.rate_hz = 10.0;

@@ -53,12 +53,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   // knees into the 80 N m torque limit (measured with stride_walk_debug).
   params_.w_base_height = 10.0;
   params_.w_base_attitude = 10.0;
-  // Measured in lockstep on step_down_0.20 (walk, true terrain): at 40 m/s^2 the walk reaches its
-  // goal without a body contact; at 60 and 80 a shank touches the edge. The walk only: with the
-  // trot at 40 on the perceived map (where the rows are active, its noise > 1 cm) the real-time
-  // WBC missed 0.7-4% of its ticks in four runs, at the planner's default 60 0.02-0.05% in two
-  // 20 s runs (later 60 s runs: 0.24-1.4%, in bursts, so not the only cause).
-  if (options_.scenario.gait == scenario::Gait::Walk) params_.swing_path_max_vertical_acceleration = 40.0;
+  params_.swing_path_max_vertical_acceleration = preset_.swing_max_vertical_acceleration;
   mpc::MpcConfig cfg;
   cfg.gait = preset_.gait;
   cfg.limits.max_distance = preset_.max_speed_mps * preset_.gait.horizon;
@@ -73,10 +68,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   rc.start_s = options_.start_s;
   rc.lockstep = options_.lockstep;
   rc.cold_start_lead_s = options_.lockstep ? 0.0 : options_.cold_start_lead_s;
-  // The walk refreshes its target to the last iteration: with the cut-off at 70% the walk down
-  // the 0.20 m step fell at 6.6 s (lockstep; with none: reached, 4 of 187 fallbacks); the trot
-  // keeps it (5 cm terrain offset: 3 of 3 seeds reached with it, 1 of 3 without).
-  if (options_.scenario.gait == scenario::Gait::Walk) rc.refresh_budget_fraction = 1.0;
+  rc.refresh_budget_fraction = preset_.refresh_budget_fraction;
   rc.stop_at_goal = options_.stop_at_goal;
   rc.mpc = cfg;
   for (const auto& f : options_.scenario.faults.solver_failures) rc.forced_failures.push_back({f.start_s, f.cycles});

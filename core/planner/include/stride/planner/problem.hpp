@@ -127,8 +127,9 @@ class TrajectoryProblem {
   // Largest violation of the constraint bounds at x, and the group it is in.
   double maxViolation(const double* x, std::string* group = nullptr) const;
   // The worst violated row in words, for diagnosis: its group, and for range-of-motion rows the
-  // foot and time (e.g. "range_of_motion LF t=0.850 s: 2475").
-  std::string describeWorstViolation(const double* x) const;
+  // foot and time (e.g. "range_of_motion LF t=0.850 s: 2475"); *worst and *group as maxViolation
+  // gives them, from the same evaluation.
+  std::string describeWorstViolation(const double* x, double* worst = nullptr, std::string* group = nullptr) const;
   // The largest violation relative to a limit per group (by name; other groups: default_limit):
   // <= 1 when every group is within its limit. *group, *violation: where, and the absolute value.
   double relativeViolation(const double* x, const std::vector<std::pair<std::string, double>>& group_limits,
@@ -136,6 +137,8 @@ class TrajectoryProblem {
 
  private:
   struct Impl;
+  // The row of the largest bound violation at x (-1 when feasible); *worst its value, *group its group.
+  int worstRow(const double* x, double* worst, std::string* group) const;
   std::unique_ptr<Impl> impl_;
   std::shared_ptr<const ProblemLayout> layout_;
   Task task_;

@@ -33,6 +33,8 @@ struct GaitPreset {
   mpc::GaitConfig gait;
   double max_speed_mps = 0.5;  // segment goals: max_distance = speed * horizon
   int max_iterations = 10;
+  double refresh_budget_fraction = 0.7;  // MpcRuntimeConfig's: share of a solve with in-solver refreshes
+  double swing_max_vertical_acceleration = planner::PlannerParams{}.swing_path_max_vertical_acceleration;  // m/s^2
 };
 // "walk": the paper's 1 Hz, 3 s horizon; "trot": 1.2 s horizon (paper: 2 Hz over 1 s; the
 // target here 10 Hz). The rate passed overrides the preset's (<= 0 keeps it).

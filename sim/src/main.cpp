@@ -340,6 +340,7 @@ class DepthPublisher {
 
  private:
   void work() {
+    pthread_setname_np(pthread_self(), "sim-depth");
     std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
       wake_.wait(lock, [this] { return quit_ || job_pending_; });
@@ -492,12 +493,14 @@ int main(int argc, char** argv) {
       sp.sched_priority = args.rt_priority;
       raised = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
     }
+    pthread_setname_np(pthread_self(), "sim-lcm-rx");  // inherited by LCM's receive thread
     lcm::LCM lcm(args.lcm_url);
     if (!lcm.good()) throw std::runtime_error("LCM could not start on '" + args.lcm_url + "'");
     CommandInbox inbox;
     inbox.sim = &sim;
     lcm.subscribe(stride_lcm::channels::kCommand, &CommandInbox::onCommand, &inbox);
     if (raised) pthread_setschedparam(pthread_self(), old_policy, &old_param);
+    pthread_setname_np(pthread_self(), "sim-step");
 
     TrajectoryWriter trajectory(args.trajectory_out);
     std::unique_ptr<stride::sim::Renderer> renderer;

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <map>
 #include <string>
+#include <thread>
 
 #include "sil_run.hpp"
 
@@ -167,10 +168,23 @@ TEST(Sil, RecordsTheRunWithTimingTelemetry) {
 TEST(Sil, RealTimeModeStands) {
   // Both processes on the steady clock (no lockstep): slower than lockstep (wall = sim time),
   // kept short. Tracking is looser than in lockstep because of the unsynchronized phases.
-  const SilRun r = sil("--scenario " + scenario("stand_sway.yaml") + " --realtime --duration 4 --no-depth");
+  // With two CPUs or more the WBC gets the last one to itself: the onboard's other threads (LCM's
+  // receive threads included) are kept off it, and its summary lists any that are not.
+  const int ncpu = static_cast<int>(std::thread::hardware_concurrency());
+  const std::string wbc_cpu = ncpu >= 2 ? " --wbc-cpu " + std::to_string(ncpu - 1) : "";
+  const SilRun r = sil("--scenario " + scenario("stand_sway.yaml") + " --realtime --duration 4 --no-depth" + wbc_cpu);
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto& j = r.report;
   EXPECT_EQ(j["mode"], "realtime");
+  if (ncpu >= 2) {
+    const auto& setup = j["onboard"]["realtime_setup"];
+    EXPECT_EQ(setup["wbc_cpu"], ncpu - 1) << setup.dump();
+    if (setup["wbc_sched_fifo"].get<bool>()) {  // pinning is permitted wherever SCHED_FIFO is
+      EXPECT_TRUE(setup["wbc_cpu_exclusive"].get<bool>()) << setup.dump();
+      EXPECT_TRUE(setup["threads_sharing_wbc_cpu"].empty()) << "expected no other onboard thread on the WBC's CPU, got "
+                                                            << setup["threads_sharing_wbc_cpu"].dump();
+    }
+  }
   EXPECT_FALSE(j["fell"].get<bool>());
   EXPECT_LT(j["base_pos_rmse_m"].get<double>(), 0.02);
   EXPECT_GT(j["sim"]["commands_accepted"].get<int>(), 1400);

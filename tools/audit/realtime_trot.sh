@@ -8,7 +8,11 @@
 # MPC plans a moving robot all along; --no-stop-at-goal keeps a shorter scenario trotting in place.
 #
 #   tools/audit/realtime_trot.sh [--hog] [--duration S] [--out DIR] [--build DIR] [--scenario FILE] [--no-pin-mpc]
-#                                [--onboard-args "ARGS"]   (e.g. "--solver-csv /tmp/s.csv")
+#                                [--onboard-args "ARGS"]   (e.g. "--solver-csv /tmp/s.csv") [--shield]
+# (--shield: for the run, every other task on the machine and every movable IRQ is moved off the
+# WBC's CPU, and put back afterwards, like isolcpus on a robot's computer. The kernel here is
+# PREEMPT_NONE: another task in a system call or page fault on the WBC's CPU delays its wake-up
+# until it leaves the kernel, milliseconds at worst.)
 # (--no-pin-mpc: the MPC and perception threads are not pinned; the walking stack pins perception
 # to the MPC's CPU, where it waits behind the MPC's solves.)
 #
@@ -21,6 +25,7 @@ out="$root/reports/realtime_trot"
 duration=60
 hog=0
 pin_mpc=1
+shield=0
 onboard_args=""
 scenario="$root/scenarios/realtime_audit.yaml"
 while [ $# -gt 0 ]; do
@@ -31,6 +36,7 @@ while [ $# -gt 0 ]; do
     --build) build="$2"; shift ;;
     --scenario) scenario="$2"; shift ;;
     --no-pin-mpc) pin_mpc=0 ;;
+    --shield) shield=1 ;;
     --onboard-args) onboard_args="$2"; shift ;;
     *) echo "realtime_trot.sh: unknown option $1" >&2; exit 2 ;;
   esac
@@ -42,7 +48,36 @@ ncpu=$(nproc)
 wbc_cpu=$((ncpu - 1))
 other_cpu=0
 
-exec unshare -n bash -c '
+shield_saved=""
+unshield() {
+  [ -n "$shield_saved" ] || return 0
+  while read -r kind id list; do
+    if [ "$kind" = task ]; then taskset -pc "$list" "$id" > /dev/null 2>&1 || true
+    else echo "$list" > "/proc/irq/$id/smp_affinity_list" 2> /dev/null || true; fi
+  done < "$shield_saved"
+  rm -f "$shield_saved"
+  shield_saved=""
+}
+if [ "$shield" = 1 ]; then
+  shield_saved="$(mktemp)"
+  trap unshield EXIT
+  moved=0
+  for t in /proc/[0-9]*/task/[0-9]*; do
+    tid="${t##*/}"
+    list="$(taskset -pc "$tid" 2> /dev/null | sed 's/.*: //')" || continue
+    [ -n "$list" ] && [ "$list" != "$other_cpu" ] || continue
+    if taskset -pc "$other_cpu" "$tid" > /dev/null 2>&1; then echo "task $tid $list" >> "$shield_saved"; moved=$((moved + 1)); fi
+  done
+  irqs=0
+  for f in /proc/irq/[0-9]*/smp_affinity_list; do
+    irq="$(basename "$(dirname "$f")")"
+    list="$(cat "$f" 2> /dev/null)" || continue
+    if echo "$other_cpu" > "$f" 2> /dev/null; then echo "irq $irq $list" >> "$shield_saved"; irqs=$((irqs + 1)); fi
+  done
+  echo "realtime_trot.sh: shield: $moved tasks and $irqs IRQs moved off cpu $wbc_cpu for the run" >&2
+fi
+
+unshare -n bash -c '
   set -euo pipefail
   build="$1"; out="$2"; duration="$3"; hog="$4"; scenario="$5"; wbc_cpu="$6"; other_cpu="$7"; pin_mpc="$9"; onboard_args="${10}"
   mpc_pin=()
@@ -54,7 +89,9 @@ exec unshare -n bash -c '
   ip route add 224.0.0.0/4 dev lo
   url="udpm://239.255.76.67:7667?ttl=0"
   rm -f "$out/run.lcmlog"
-  lcm-logger --lcm-url="$url" --quiet "$out/run.lcmlog" & logger=$!
+  # The recorder is measurement apparatus: on the other CPU, off the WBC'"'"'s, at SCHED_FIFO 30 (below
+  # the runtime'"'"'s threads) so that other work there does not make it drop messages.
+  taskset -c "$other_cpu" chrt -f 30 lcm-logger --lcm-url="$url" --quiet "$out/run.lcmlog" & logger=$!
   hog_pid=""
   if [ "$hog" = 1 ]; then
     taskset -c "$other_cpu" bash -c "while :; do :; done" & hog_pid=$!

@@ -13,6 +13,7 @@ for name, t in sorted(a.get("threads", {}).items()):
           f"misses {t['deadline_misses']} ({100 * t['miss_rate']:.3f}%), longest run {t['longest_miss_run']}, "
           f"skipped {t['skipped_releases']}")
 print("onboard: rt_priority", o.get("rt_priority"), "memory_locked", o.get("memory_locked"),
+      "wbc_cpu_exclusive", o.get("realtime_setup", {}).get("wbc_cpu_exclusive"),
       "stale_ticks", o.get("stale_ticks"), "watchdog_trips", o.get("watchdog_trips"),
       "replans", o.get("replans"), "fallbacks", o.get("fallbacks"))
 print("sim: ticks", s.get("ticks"), "overruns", s.get("overruns"), "fell", s.get("fell"),

@@ -60,6 +60,8 @@ const char* kUsage =
     "  --no-depth                    the simulator does not publish depth frames\n"
     "  --realtime                    both processes free-running on the steady clock (not lockstep:\n"
     "                                no determinism, the sim's watchdog damps when commands are late)\n"
+    "  --wbc-cpu N                   real time: the onboard's WBC on CPU N, its other threads off it\n"
+    "  --share-wbc-cpu               with --wbc-cpu: the other threads may run there too\n"
     "  --inject-faults               publish malformed, non-finite, duplicate and out-of-order\n"
     "                                states and bad commands during the run (counted in the report)\n"
     "  --stop-commands-at S          fault: the onboard stops commanding at sim time S\n"
@@ -82,8 +84,9 @@ double number(const std::string& opt, const std::string& v, double lo, double hi
 struct Args {
   std::string scenario, gait, log, report, initial = "stand", lcm_url, artifacts, frames;
   std::optional<double> mpc_hz, duration, stop_commands_at, max_iter;
+  std::optional<int> wbc_cpu;
   std::optional<unsigned long long> seed;
-  bool no_depth = false, inject = false, realtime = false, stop_on_fall = false;
+  bool no_depth = false, inject = false, realtime = false, stop_on_fall = false, share_wbc_cpu = false;
   double max_wall_s = 600;
 };
 
@@ -101,6 +104,7 @@ Args parse(int argc, char** argv) {
     } else if (opt == "--scenario") a.scenario = value();
     else if (opt == "--gait") a.gait = value();
     else if (opt == "--mpc-hz") a.mpc_hz = number(opt, value(), 0.1, 100);
+    else if (opt == "--wbc-cpu") a.wbc_cpu = static_cast<int>(number(opt, value(), 0, 1023));
     else if (opt == "--max-iter") a.max_iter = number(opt, value(), 1, 10000);
     else if (opt == "--artifacts") a.artifacts = value();
     else if (opt == "--frames") a.frames = value();
@@ -120,6 +124,7 @@ Args parse(int argc, char** argv) {
     else if (opt == "--no-depth") a.no_depth = true;
     else if (opt == "--stop-on-fall") a.stop_on_fall = true;
     else if (opt == "--realtime") a.realtime = true;
+    else if (opt == "--share-wbc-cpu") a.share_wbc_cpu = true;
     else if (opt == "--inject-faults") a.inject = true;
     else if (opt == "--stop-commands-at") a.stop_commands_at = number(opt, value(), 0, 1e6);
     else if (opt == "--max-wall-s") a.max_wall_s = number(opt, value(), 1, 1e7);
@@ -354,6 +359,8 @@ int main(int argc, char** argv) {
     // The sim's duration decides; the onboard runs until its states stop.
     onboard_cmd[6] = "0";
     onboard_cmd.insert(onboard_cmd.end(), {"--mode", "realtime", "--stream-end-timeout-s", "0.5"});
+    if (args.wbc_cpu) onboard_cmd.insert(onboard_cmd.end(), {"--wbc-cpu", std::to_string(*args.wbc_cpu)});
+    if (args.share_wbc_cpu) onboard_cmd.push_back("--share-wbc-cpu");
   }
   if (args.mpc_hz) onboard_cmd.insert(onboard_cmd.end(), {"--mpc-hz", std::to_string(*args.mpc_hz)});
   if (args.max_iter) onboard_cmd.insert(onboard_cmd.end(), {"--max-iter", std::to_string(static_cast<int>(*args.max_iter))});

@@ -48,6 +48,9 @@ const char* kUsage =
     "  --delay-compensation auto|off|MS  actuation delay the WBC predicts its state through (default auto:\n"
     "                               estimated from the applied torques the robot side reports; MS: fixed)\n"
     "  --no-mlock                   do not lock memory (default: mlockall where permitted)\n"
+    "  --share-wbc-cpu              let the other threads run on the WBC's CPU too (default with\n"
+    "                               --wbc-cpu: every other thread, LCM's receive threads included,\n"
+    "                               is kept off it)\n"
     "  Where SCHED_FIFO, affinity or mlockall are not permitted, one line on stderr says so, the run\n"
     "  goes on, and timing_stats_t (rt_priority, memory_locked) and the summary carry the flags.\n";
 
@@ -134,6 +137,7 @@ int main(int argc, char** argv) {
     else if (opt == "--no-stop-at-goal") stop_at_goal = false;
     else if (opt == "--no-rt") realtime_priorities = false;
     else if (opt == "--no-mlock") cfg.lock_memory = false;
+    else if (opt == "--share-wbc-cpu") cfg.exclusive_wbc_cpu = false;
     else usageError("unknown option '" + opt + "'");
   }
   if (!realtime_priorities) cfg.loop.rt_priority = 0;

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <sched.h>
 #include <sys/mman.h>
 
 #include <algorithm>
@@ -18,6 +19,7 @@
 #include <cmath>
 #include <memory>
 #include <optional>
+#include <set>
 #include <thread>
 
 namespace stride::runtime {
@@ -33,6 +35,24 @@ std::string hex64(std::uint64_t v) {
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
   return buf;
+}
+
+// Removes `cpu` from the calling thread's affinity mask (true: it is not in the mask now); false,
+// mask unchanged, if that would leave no CPU or the mask cannot be changed.
+bool keepOffCpu(int cpu) {
+  if (cpu < 0 || cpu >= CPU_SETSIZE) return false;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return false;
+  if (!CPU_ISSET(cpu, &set)) return true;  // already off it (e.g. started inside a CPU shield)
+  CPU_CLR(cpu, &set);
+  if (CPU_COUNT(&set) == 0) return false;
+  if (sched_setaffinity(0, sizeof set, &set) != 0) {
+    std::fprintf(stderr, "stride_onboard: could not keep the other threads off cpu %d (%s); the WBC shares it\n", cpu,
+                 std::strerror(errno));
+    return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -52,6 +72,9 @@ std::string runOnboard(const OnboardConfig& config) {
                    std::strerror(mlock_error));
     }
   }
+  // Before any thread starts: the threads created from here on (LCM's receive threads included)
+  // inherit a mask without the WBC's CPU; the WBC thread alone pins itself there.
+  const bool wbc_cpu_exclusive = !config.lockstep && config.exclusive_wbc_cpu && keepOffCpu(config.loop.cpu);
   const auto description =
       robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath());
   std::unique_ptr<RuntimeClock> clock;
@@ -105,7 +128,15 @@ std::string runOnboard(const OnboardConfig& config) {
   telemetry_options.name = "telemetry";
   telemetry_options.period = fromSeconds(config.telemetry_period_s);
   telemetry_options.first_release = telemetry_options.period;
-  PeriodicTask telemetry(telemetry_options, clock.get(), [&](Nanos) { publisher.publishWindow(); });
+  // Real time with a WBC CPU: which of our other threads may run there too (sampled once a window,
+  // so threads started late, e.g. by OpenCV, are seen); the summary lists them.
+  std::set<std::string> sharing_wbc_cpu;
+  PeriodicTask telemetry(telemetry_options, clock.get(), [&](Nanos) {
+    publisher.publishWindow();
+    if (config.lockstep || config.loop.cpu < 0) return;
+    for (const std::string& name : threadsAllowedOnCpu(config.loop.cpu))
+      if (name != "stride-wbc") sharing_wbc_cpu.insert(name);
+  });
   telemetry.start();
 
   if (extension) extension->start();
@@ -166,6 +197,8 @@ std::string runOnboard(const OnboardConfig& config) {
   j["realtime_setup"] = {{"wbc_sched_fifo", st.rt_priority},
                          {"wbc_priority", loop.rt_priority},
                          {"wbc_cpu", loop.cpu},
+                         {"wbc_cpu_exclusive", wbc_cpu_exclusive},
+                         {"threads_sharing_wbc_cpu", sharing_wbc_cpu},
                          {"memory_locked", memory_locked.load()},
                          {"mlock_error", mlock_error ? std::string(std::strerror(mlock_error)) : std::string()}};
   j["timing_messages"] = publisher.messagesPublished();

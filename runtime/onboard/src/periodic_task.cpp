@@ -4,6 +4,9 @@
 #include <sched.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <cstring>
 #include <limits>
 
@@ -48,6 +51,10 @@ ScopedRealtimePriority::~ScopedRealtimePriority() {
 }
 
 RealtimeResult applyRealtimeScheduling(const char* thread_name, int priority, int cpu) {
+  // Named threads ("stride-wbc", ...) for top -H, perf and ftrace; Linux allows 15 characters.
+  char name[16];
+  std::snprintf(name, sizeof name, "stride-%s", thread_name);
+  pthread_setname_np(pthread_self(), name);
   const RealtimeResult r = applyQuietly(priority, cpu);
   if (priority > 0 && !r.priority)
     std::fprintf(stderr,
@@ -61,6 +68,24 @@ RealtimeResult applyRealtimeScheduling(const char* thread_name, int priority, in
 }
 
 bool applyRealtimeScheduling(int priority, int cpu) { return applyQuietly(priority, cpu).priority; }
+
+std::vector<std::string> threadsAllowedOnCpu(int cpu) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    const std::string tid_text = entry.path().filename().string();
+    char* end = nullptr;
+    const long tid = std::strtol(tid_text.c_str(), &end, 10);
+    if (end == tid_text.c_str() || *end != '\0') continue;
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (sched_getaffinity(static_cast<pid_t>(tid), sizeof set, &set) != 0 || !CPU_ISSET(cpu, &set)) continue;
+    std::ifstream comm(entry.path() / "comm");
+    std::string name;
+    if (std::getline(comm, name)) names.push_back(name);
+  }
+  return names;
+}
 
 PeriodicTask::PeriodicTask(const TaskOptions& options, RuntimeClock* clock, std::function<void(Nanos)> fn)
     : options_(options), clock_(clock), fn_(std::move(fn)),

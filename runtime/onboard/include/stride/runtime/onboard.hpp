@@ -48,6 +48,9 @@ struct OnboardConfig {
   wbc::WbcGains gains;
   double telemetry_period_s = 1.0;
   bool lock_memory = true;          // mlockall(MCL_CURRENT | MCL_FUTURE) where permitted
+  // Real time with a WBC CPU: every other thread of the process (MPC, perception, LCM receive
+  // threads, telemetry) is kept off that CPU, so the 400 Hz loop shares it with nothing of ours.
+  bool exclusive_wbc_cpu = true;
   OnboardExtensionFactory extension;  // empty: stand / scripted base motion
 };
 

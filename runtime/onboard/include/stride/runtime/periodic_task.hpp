@@ -13,6 +13,7 @@
 #include <functional>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace stride::runtime {
 
@@ -79,6 +80,10 @@ struct RealtimeResult {
 RealtimeResult applyRealtimeScheduling(const char* thread_name, int priority, int cpu);
 // Same, silent; returns whether the priority was applied.
 bool applyRealtimeScheduling(int priority, int cpu);
+
+// Names (comm) of this process's threads whose affinity allows `cpu`, from /proc/self/task
+// (Linux); threads that end while it reads are skipped.
+std::vector<std::string> threadsAllowedOnCpu(int cpu);
 
 // The calling thread runs at SCHED_FIFO `priority` for this object's life (0, or not permitted:
 // nothing changes), then gets its policy back. Threads created meanwhile inherit it (glibc's

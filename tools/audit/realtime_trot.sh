@@ -91,7 +91,7 @@ unshare -n bash -c '
   rm -f "$out/run.lcmlog"
   # The recorder is measurement apparatus: on the other CPU, off the WBC'"'"'s, at SCHED_FIFO 30 (below
   # the runtime'"'"'s threads) so that other work there does not make it drop messages.
-  taskset -c "$other_cpu" chrt -f 30 lcm-logger --lcm-url="$url" --quiet "$out/run.lcmlog" & logger=$!
+  taskset -c "$other_cpu" chrt -f 30 lcm-logger --lcm-url="$url&recv_buf_size=4194304" --quiet "$out/run.lcmlog" & logger=$!
   hog_pid=""
   if [ "$hog" = 1 ]; then
     taskset -c "$other_cpu" bash -c "while :; do :; done" & hog_pid=$!

@@ -8,7 +8,7 @@ target_include_directories(stride_kkt_ldl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(stride_kkt_ldl PRIVATE ${STRIDE_AMD_LIBRARY})
 stride_target_warnings(stride_kkt_ldl)
 
-add_library(stride_planner src/task.cpp src/problem.cpp src/swing_path.cpp src/solution.cpp src/ipopt_solver.cpp)
+add_library(stride_planner src/task.cpp src/problem.cpp src/swing_path.cpp src/solution.cpp src/ipopt_solver.cpp src/params.cpp)
 target_include_directories(stride_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(stride_planner PUBLIC stride_spline stride_terrain Eigen3::Eigen stride_kkt_ldl
                       PRIVATE PkgConfig::IPOPT ${CMAKE_DL_LIBS})

@@ -54,6 +54,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   params_.w_base_height = 10.0;
   params_.w_base_attitude = 10.0;
   params_.swing_path_max_vertical_acceleration = preset_.swing_max_vertical_acceleration;
+  for (const auto& [name, value] : options_.planner_params) planner::setParam(params_, name, value);
   mpc::MpcConfig cfg;
   cfg.gait = preset_.gait;
   cfg.limits.max_distance = preset_.max_speed_mps * preset_.gait.horizon;

@@ -13,6 +13,8 @@
 #include <cstdlib>
 #include <iostream>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace {
 
@@ -20,7 +22,9 @@ const char* kUsage =
     "usage: stride_onboard --scenario FILE [options]\n"
     "  --gait stand|walk|trot|lmtr  overrides the scenario's gait (lmtr: the learned initializer)\n"
     "  --mpc-hz F                   MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
-    "  --max-iter N                 Ipopt iterations per MPC cycle (default: walk 30, trot 10)\n"
+    "  --max-iter N                 Ipopt iterations per MPC cycle (default: walk 30, trot 20)\n"
+    "  --planner-param NAME=VALUE   set a PlannerParams field after the gait's own settings (repeatable;\n"
+    "                               e.g. w_base_linear_rate=0.1), for experiments\n"
     "  --tracking-csv PATH          write planned vs executed base and feet (walk, trot)\n"
     "  --lmtr-model PATH            gait lmtr: the model file (default models/lmtr_{flat,terrain}_v1.lmtr)\n"
     "  --solver-csv PATH            write cost and inf_pr per iteration per MPC cycle (walk, trot)\n"
@@ -76,6 +80,7 @@ int main(int argc, char** argv) {
   std::string gait, tracking_csv, solver_csv, cycle_csv, lmtr_model;
   double mpc_hz = 0.0;
   int max_iter = 0;
+  std::vector<std::pair<std::string, double>> planner_params;
   std::string perception = "auto";
   double dropout_from = -1.0, dropout_for = 0.0;
   int mpc_cpu = -1, perception_cpu = -1;
@@ -108,6 +113,21 @@ int main(int argc, char** argv) {
     else if (opt == "--stop-commands-at") cfg.loop.stop_commands_after_s = number(opt, value(), 0, 1e6);
     else if (opt == "--mpc-hz") mpc_hz = number(opt, value(), 0.1, 100);
     else if (opt == "--max-iter") max_iter = static_cast<int>(number(opt, value(), 1, 10000));
+    else if (opt == "--planner-param") {
+      const std::string kv = value();
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) usageError("--planner-param needs NAME=VALUE, got '" + kv + "'");
+      const double v = number(opt, kv.substr(eq + 1), -1e9, 1e9);
+#ifdef STRIDE_HAVE_MPC
+      stride::planner::PlannerParams probe;  // an unknown name is a usage error now, not at the first cycle
+      try {
+        stride::planner::setParam(probe, kv.substr(0, eq), v);
+      } catch (const std::exception& e) {
+        usageError(std::string("--planner-param: ") + e.what());
+      }
+#endif
+      planner_params.emplace_back(kv.substr(0, eq), v);
+    }
     else if (opt == "--tracking-csv") tracking_csv = value();
     else if (opt == "--solver-csv") solver_csv = value();
     else if (opt == "--cycle-csv") cycle_csv = value();
@@ -161,6 +181,7 @@ int main(int argc, char** argv) {
         o.start_s = c.stand_up_s + 0.5;
         o.rate_hz = mpc_hz;
         o.max_iterations = max_iter;
+        o.planner_params = planner_params;
         o.tracking_csv = tracking_csv;
         o.stop_at_goal = stop_at_goal;
         o.solver_csv = solver_csv;

@@ -85,4 +85,8 @@ struct PlannerParams {
   void validate() const;
 };
 
+// Sets the field called `name` (as spelled in PlannerParams) to `value`; throws
+// std::invalid_argument for an unknown name or a non-finite value.
+void setParam(PlannerParams& params, const std::string& name, double value);
+
 }  // namespace stride::planner

@@ -50,6 +50,7 @@ struct WalkingOptions {
   double start_s = 1.5;          // first MPC release (after the stand-up)
   double rate_hz = 0.0;          // <= 0: the gait preset's
   int max_iterations = 0;        // <= 0: the preset's
+  std::vector<std::pair<std::string, double>> planner_params;  // planner::setParam after the stack's own
   double cold_start_lead_s = 1.2;  // real time: a plan from rest starts this long after its release
   bool stop_at_goal = true;        // false: keep trotting in place at the goal (MpcRuntimeConfig)
   std::string tracking_csv;      // planned vs executed log, written at stop() when set

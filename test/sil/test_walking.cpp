@@ -26,6 +26,28 @@ TEST(Walking, TrotReachesAGoalThreeMetresAheadWithoutFalling) {
   EXPECT_GE(j["mean_speed_to_goal_mps"].get<double>(), 0.3) << "walking speed from the first plan to the goal";
 }
 
+// Issue #5: the MPC keeps up at 10 Hz with N = 10 iterations per cycle (the paper's count; the
+// trot's default is 20), with the phase durations kept within 0.08 s of the gait timing (the
+// planner's default window is 0.15 s). Measured in lockstep, N = 10 at 0.15 fell on this run
+// without depth; at 0.08 it reached with 1/75, 0/79, 0/78 fallbacks perceiving (noise seeds 1-3).
+// 0.08 is not the trot's default: with it the 150 N push and the 20 ms command delay fault runs
+// fell. The refinement solve p99 is printed (the 80 ms target is a figure of the report, not
+// asserted: wall time on a shared machine).
+TEST(Walking, TrotWithTenIterationsPerCycleReachesTheGoal) {
+  const SilRun r = sil("--scenario " + scenario("flat_goal_3m.yaml") +
+                       " --gait trot --no-depth --max-iter 10 --planner-param duration_window=0.08");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  const auto& refine = j["onboard"]["refinement_solve_ms"];
+  std::printf("trot 3 m, N = 10: reached %d fell %d, mean to the goal %s m/s, rmse %.1f mm, cycles %d replans %d fallbacks %d, "
+              "refinement solves p50 %.1f p99 %.1f max %.1f ms, rtf %.2f\n",
+              j["reached_goal"].get<bool>(), j["fell"].get<bool>(), j["mean_speed_to_goal_mps"].dump().c_str(),
+              1000 * j["base_pos_rmse_m"].get<double>(), j["onboard"]["mpc_cycles"].get<int>(), j["replans"].get<int>(), j["fallbacks"].get<int>(),
+              refine["p50"].get<double>(), refine["p99"].get<double>(), refine["max"].get<double>(),
+              j["real_time_factor"].get<double>());
+  expectPlannedWalkToGoal(j, 60);  // with under 2% of the cycles falling back
+}
+
 // Issue #5: a goal 1 m to the left, turned by 90 degrees. Reached at about 6 s of sim time (the
 // segment goal limits a sidestep to half the forward step and shrinks it while turning); 9 s
 // keeps the test short and leaves 3 s for the approach to vary.

@@ -89,9 +89,10 @@ unshare -n bash -c '
   ip route add 224.0.0.0/4 dev lo
   url="udpm://239.255.76.67:7667?ttl=0"
   rm -f "$out/run.lcmlog"
-  # The recorder is measurement apparatus: on the other CPU, off the WBC'"'"'s, at SCHED_FIFO 30 (below
-  # the runtime'"'"'s threads) so that other work there does not make it drop messages.
-  taskset -c "$other_cpu" chrt -f 30 lcm-logger --lcm-url="$url&recv_buf_size=4194304" --quiet "$out/run.lcmlog" & logger=$!
+  # The recorder is measurement apparatus: on the other CPU, off the WBC'"'"'s, at SCHED_FIFO 61, just
+  # above the MPC: below it, it waited out each solve and its LCM receive buffer overflowed (4-7
+  # states lost every 100 ms); its own work is small.
+  taskset -c "$other_cpu" chrt -f 61 lcm-logger --lcm-url="$url&recv_buf_size=4194304" --quiet "$out/run.lcmlog" & logger=$!
   hog_pid=""
   if [ "$hog" = 1 ]; then
     taskset -c "$other_cpu" bash -c "while :; do :; done" & hog_pid=$!

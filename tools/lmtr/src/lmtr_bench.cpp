@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <numeric>
 
 namespace stride::lmtr_tools {
@@ -36,13 +37,22 @@ struct BenchOptions {
   lmtr::LmtrGuessOptions guess;  // per constraint group violation of each guess (stderr)
   std::string out_json, png;
   std::vector<std::pair<std::string, std::string>> ipopt_options;  // applied to every solve
+  bool exact_hessian = false;
+  double warm_start_mu = 0.0;  // > 0: SolverOptions::warm_start with this mu_init
+  // Where the receding-horizon tasks come from: "expert" (default): the segments of held-out
+  // expert chains (the training data's generator with another seed, so the same distribution
+  // of tasks, none of them trained on); "lmtr": each cycle starts from the previous cycle's
+  // LMTR-refined plan after one period (the paper's numerical trials, Fig. 6), which ends a
+  // task's chain at the first refinement that does not converge.
+  std::string chain = "expert";
 };
 
 const char* kUsage =
     "usage: stride_bench lmtr --model FILE [--kind flat|terrain] [--tasks N] [--cycles N] [--max-iter N]\n"
     "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
-    "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose]";
+    "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose]\n"
+    "                         [--exact-hessian] [--warm-start-mu MU] [--chain expert|lmtr]";
 
 double threadCpuMs() {
   timespec ts{};
@@ -88,9 +98,15 @@ int iterationsTo(const planner::SolverStats& s, double threshold) {
 struct Curves {
   std::vector<std::vector<double>> cost, inf_pr;  // per run, per iteration
   std::vector<int> to_acceptable, iterations;
+  std::vector<double> cost_at_acceptable;  // the cost of the first acceptable iterate (NaN: never)
   int converged = 0;
   std::vector<double> solve_ms;
   void add(const planner::SolveResult& r, double threshold) {
+    const int at = iterationsTo(r.stats, threshold);
+    double c_at = std::numeric_limits<double>::quiet_NaN();
+    for (const auto& it : r.stats.per_iteration)
+      if (it.iteration == at) c_at = it.cost;
+    cost_at_acceptable.push_back(c_at);
     std::vector<double> c, p;
     for (const auto& it : r.stats.per_iteration) {
       c.push_back(it.cost);
@@ -104,6 +120,23 @@ struct Curves {
     solve_ms.push_back(r.stats.solve_ms);
   }
   // Mean over runs at each iteration; a run that stopped (converged) counts with its last value.
+  // Median over runs at each iteration (a few diverging runs dominate the mean curve).
+  static std::vector<double> median(const std::vector<std::vector<double>>& runs, int length) {
+    std::vector<double> m(static_cast<std::size_t>(length), 0.0), at;
+    for (int i = 0; i < length; ++i) {
+      at.clear();
+      for (const auto& r : runs)
+        if (!r.empty()) at.push_back(r[std::min(r.size() - 1, static_cast<std::size_t>(i))]);
+      m[static_cast<std::size_t>(i)] = percentile(at, 0.5);
+    }
+    return m;
+  }
+  // First iteration at which a curve is at or below the threshold (-1: never).
+  static int crossing(const std::vector<double>& curve, double threshold) {
+    for (std::size_t i = 0; i < curve.size(); ++i)
+      if (curve[i] <= threshold) return static_cast<int>(i);
+    return -1;
+  }
   static std::vector<double> mean(const std::vector<std::vector<double>>& runs, int length) {
     std::vector<double> m(static_cast<std::size_t>(length), 0.0);
     int n = 0;
@@ -115,13 +148,21 @@ struct Curves {
     for (double& v : m) v /= std::max(n, 1);
     return m;
   }
-  json summary(int length) const {
-    std::vector<double> reached;
+  json summary(int length, double threshold) const {
+    std::vector<double> reached, censored, costs;
     int never = 0;
-    for (int t : to_acceptable) {
-      if (t >= 0) reached.push_back(t);
-      else ++never;
+    for (std::size_t r = 0; r < to_acceptable.size(); ++r) {
+      const int t = to_acceptable[r];
+      // Censored: a run that never gets there counts as one iteration past the cap (a lower bound).
+      censored.push_back(t >= 0 ? t : length);
+      if (t >= 0) {
+        reached.push_back(t);
+        costs.push_back(cost_at_acceptable[r]);
+      } else {
+        ++never;
+      }
     }
+    const std::vector<double> mean_inf = mean(inf_pr, length), median_inf = median(inf_pr, length);
     std::vector<double> its(iterations.begin(), iterations.end());
     // Other thresholds from the recorded curves: mean iterations over the runs that got there.
     json by_threshold = json::object();
@@ -153,7 +194,14 @@ struct Curves {
     return json{{"iterations_to_inf_pr", by_threshold},{"runs", cost.size()},
                 {"converged", converged},
                 {"mean_cost", mean(cost, length)},
-                {"mean_inf_pr", mean(inf_pr, length)},
+                {"mean_inf_pr", mean_inf},
+                {"median_cost", median(cost, length)},
+                {"median_inf_pr", median_inf},
+                {"mean_curve_reaches_acceptable_at", crossing(mean_inf, threshold)},
+                {"median_curve_reaches_acceptable_at", crossing(median_inf, threshold)},
+                {"iterations_to_acceptable_censored_mean",
+                 censored.empty() ? -1.0 : std::accumulate(censored.begin(), censored.end(), 0.0) / static_cast<double>(censored.size())},
+                {"cost_at_acceptable_median", percentile(costs, 0.5)},
                 {"iterations_to_acceptable", to_acceptable},
                 {"iterations_to_acceptable_mean", reached.empty() ? -1.0 : std::accumulate(reached.begin(), reached.end(), 0.0) / static_cast<double>(reached.size())},
                 {"iterations_to_acceptable_median", percentile(reached, 0.5)},
@@ -169,6 +217,10 @@ BenchOptions parse(const std::vector<std::string>& args) {
     const std::string& a = args[i];
     if (a == "--json") {
       o.json_only = true;
+      continue;
+    }
+    if (a == "--exact-hessian") {
+      o.exact_hessian = true;
       continue;
     }
     if (a == "--diagnose") {
@@ -194,6 +246,11 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else if (a == "--acceptable-inf-pr") o.acceptable_inf_pr = std::stod(v);
     else if (a == "--decoder-runs") o.decoder_runs = std::stoi(v);
     else if (a == "--out-json") o.out_json = v;
+    else if (a == "--warm-start-mu") o.warm_start_mu = std::stod(v);
+    else if (a == "--chain") {
+      if (v != "expert" && v != "lmtr") throw std::invalid_argument("--chain must be 'expert' or 'lmtr'");
+      o.chain = v;
+    }
     else if (a == "--force-ridge") o.guess.force_ridge = std::stod(v);
     else if (a == "--png") o.png = v;
     else if (a == "--ipopt") {
@@ -228,6 +285,18 @@ int runLmtrBench(const std::vector<std::string>& args) {
     ExpertOptions eo;
     eo.kind = o.kind;
     eo.seed = o.seed;
+    // Held out: the tasks' seed must not be one the model's training data was generated with.
+    json training_seeds = json::array();
+    {
+      const json meta = json::parse(lmtr_init->model().metadata_json);
+      if (meta.contains("dataset_generator"))
+        for (const json& g : meta["dataset_generator"])
+          if (g.contains("seed")) training_seeds.push_back(g["seed"]);
+      for (const json& seed : training_seeds)
+        if (seed.is_number_unsigned() && seed.get<std::uint64_t>() == o.seed)
+          throw std::invalid_argument("--seed " + std::to_string(o.seed) +
+                                      " is a seed of the model's training data: the tasks would not be held out");
+    }
 
     // Decoder (look-up + decode) time on the x of real tasks.
     std::vector<double> decode_ms, decode_cpu_ms;
@@ -263,14 +332,30 @@ int runLmtrBench(const std::vector<std::string>& args) {
     planner::SolverOptions so;
     so.max_iterations = o.max_iterations;
     so.ipopt_options = o.ipopt_options;
+    so.exact_hessian = o.exact_hessian;
+    if (o.warm_start_mu > 0.0) {
+      so.warm_start = true;
+      so.warm_start_mu = o.warm_start_mu;
+    }
     Curves lm, heur, naive;
     int cycles_run = 0, prepare_failures = 0;
     std::vector<double> init_ms;
+    int expert_segments = 0, expert_tasks_short = 0;
     for (int t = 0; t < o.tasks; ++t) {
       const ShTask sh = sampleShTask(eo, t);
+      std::vector<ExpertSegment> experts;
+      if (o.chain == "expert") {
+        ExpertOptions chain_options = eo;
+        chain_options.segments = o.cycles;
+        experts = solveExpert(model, params, sh, chain_options);
+        expert_segments += static_cast<int>(experts.size());
+        if (static_cast<int>(experts.size()) < o.cycles) ++expert_tasks_short;
+      }
       planner::Task state = initialTask(model, sh);
       for (int k = 0; k < o.cycles; ++k) {
-        const ExpertSegment seg = segmentTask(sh, state, k * eo.replan_period, eo, params);
+        if (o.chain == "expert" && k >= static_cast<int>(experts.size())) break;
+        const ExpertSegment seg = o.chain == "expert" ? experts[static_cast<std::size_t>(k)]
+                                                      : segmentTask(sh, state, k * eo.replan_period, eo, params);
         planner::Task task;
         std::unique_ptr<planner::TrajectoryProblem> problem;
         try {
@@ -310,6 +395,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
           std::fprintf(stderr, "task %d cycle %d: lmtr %d it (acceptable at %d), heuristic %d it (acceptable at %d)\n", t,
                        k, r_lmtr.stats.iterations, lm.to_acceptable.back(), heur.iterations.back(),
                        heur.to_acceptable.back());
+        if (o.chain == "expert") continue;
         if (!r_lmtr.stats.converged) break;
         try {
           state = lmtr::shiftedTask(r_lmtr.solution, eo.replan_period, task);
@@ -332,15 +418,44 @@ int runLmtrBench(const std::vector<std::string>& args) {
               {"p99_ms", percentile(lm.solve_ms, 0.99)},
               {"max_ms", percentile(lm.solve_ms, 1.0)},
               {"lmtr_prepare_ms_median", percentile(init_ms, 0.5)},
-              {"lmtr", lm.summary(length)},
-              {"heuristic", heur.summary(length)},
-              {"heuristic_plain", naive.summary(length)}};
+              {"lmtr", lm.summary(length, o.acceptable_inf_pr)},
+              {"heuristic", heur.summary(length, o.acceptable_inf_pr)},
+              {"heuristic_plain", naive.summary(length, o.acceptable_inf_pr)}};
+    fig7["measured"] =
+        "Paper Fig. 7: per receding-horizon cycle of held-out flat tasks, one 1.2 s problem whose goal is the final "
+        "base pose LMTR decodes (the mid-motion final state) and whose contact timing is LMTR's, refined by Ipopt "
+        "with the same options from three guesses: 'lmtr' (the decoded segment), 'heuristic' (base linearly "
+        "interpolated from the start to that final state, LMTR's contact timing and second-stance footholds) and "
+        "'heuristic_plain' (the same without LMTR's footholds). Per iteration: Ipopt's cost and primal "
+        "infeasibility inf_pr (mean and median over the runs; a run that stopped keeps its last value). "
+        "iterations_to_acceptable: the first iteration with inf_pr <= acceptable_inf_pr (-1: never within "
+        "max_iterations); the ratio is LMTR's over the heuristic's.";
+    fig7["chain"] = o.chain;
+    fig7["expert_segments"] = expert_segments;
+    fig7["expert_tasks_cut_short"] = expert_tasks_short;
+    fig7["training_seeds"] = training_seeds;
+    fig7["solver"] = json{{"max_iterations", o.max_iterations},
+                          {"hessian", o.exact_hessian ? "exact" : "limited-memory"},
+                          {"warm_start_mu", o.warm_start_mu > 0.0 ? json(o.warm_start_mu) : json(nullptr)},
+                          {"lmtr_guess_c2", o.guess.make_base_c2},
+                          {"lmtr_guess_force_fit", o.guess.fit_forces}};
     // Paired per-run ratio of iterations to acceptable infeasibility (runs where both got there).
     std::vector<double> ratio;
     for (std::size_t i = 0; i < lm.to_acceptable.size(); ++i)
       if (lm.to_acceptable[i] >= 0 && heur.to_acceptable[i] > 0)
         ratio.push_back(static_cast<double>(lm.to_acceptable[i]) / heur.to_acceptable[i]);
     fig7["iterations_ratio_lmtr_over_heuristic_median"] = percentile(ratio, 0.5);
+    {
+      const double cl = fig7["lmtr"]["iterations_to_acceptable_censored_mean"];
+      const double ch = fig7["heuristic"]["iterations_to_acceptable_censored_mean"];
+      fig7["iterations_ratio_of_censored_means"] = ch > 0 ? cl / ch : -1.0;
+      const double ml = fig7["lmtr"]["iterations_to_acceptable_median"], mh = fig7["heuristic"]["iterations_to_acceptable_median"];
+      fig7["iterations_ratio_of_medians"] = mh > 0 ? ml / mh : -1.0;
+      const int cl_mean = fig7["lmtr"]["mean_curve_reaches_acceptable_at"], ch_mean = fig7["heuristic"]["mean_curve_reaches_acceptable_at"];
+      const int cl_med = fig7["lmtr"]["median_curve_reaches_acceptable_at"], ch_med = fig7["heuristic"]["median_curve_reaches_acceptable_at"];
+      fig7["mean_curve_ratio"] = cl_mean >= 0 && ch_mean > 0 ? static_cast<double>(cl_mean) / ch_mean : -1.0;
+      fig7["median_curve_ratio"] = cl_med >= 0 && ch_med > 0 ? static_cast<double>(cl_med) / ch_med : -1.0;
+    }
     const double mean_l = fig7["lmtr"]["iterations_to_acceptable_mean"], mean_h = fig7["heuristic"]["iterations_to_acceptable_mean"];
     fig7["iterations_ratio_of_means"] = mean_h > 0 ? mean_l / mean_h : -1.0;
     // Ratio of mean iterations to each threshold (runs that got there), and the solver settings
@@ -359,8 +474,9 @@ int runLmtrBench(const std::vector<std::string>& args) {
     json ipopt = json::object();
     for (const auto& [name, value] : o.ipopt_options) ipopt[name] = value;
     fig7["ipopt_options"] = ipopt;
-    fig7["at_most_half"] = mean_h > 0 && mean_l >= 0 && mean_l <= 0.5 * mean_h &&
-                           fig7["lmtr"]["never_acceptable"].get<int>() <= fig7["heuristic"]["never_acceptable"].get<int>();
+    fig7["at_most_half"] = fig7["iterations_ratio_of_censored_means"].get<double>() >= 0.0 &&
+                           fig7["iterations_ratio_of_censored_means"].get<double>() <= 0.5;
+    fig7["at_most_half_by"] = "iterations_ratio_of_censored_means <= 0.5";
 
     json all{{"cases", json::array({decoder, fig7})}};
     if (o.json_only) {

@@ -2,9 +2,12 @@
 // `stride_bench lmtr` (and stride_lmtr_bench): the decoder's time per call, and the paper's
 // Fig. 7 experiment: on held-out SH tasks, each receding-horizon cycle's problem (goal = the
 // final state LMTR decodes, contact timing = LMTR's) is refined from LMTR's guess and from the
-// heuristic's (the naive guess on that timing, with LMTR's footholds), and the cost and primal
-// infeasibility are recorded at every iteration. The next cycle starts from the LMTR-refined
-// plan after one replanning period, tracked exactly (the paper's numerical trials).
+// heuristic's (the base linearly interpolated from the start to that final state, LMTR's timing
+// and footholds), and the cost and primal infeasibility are recorded at every iteration. The
+// cycles are the segments of held-out expert chains (--chain expert, default: the training
+// data's generator with a seed the model was not trained on, which the bench checks against the
+// model's metadata), or follow the LMTR-refined plan (--chain lmtr, the paper's numerical
+// trials). The JSON's "measured" field says what the figures are.
 
 #include <string>
 #include <vector>

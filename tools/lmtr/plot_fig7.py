@@ -14,16 +14,20 @@ def main():
     with open(src) as f:
         data = json.load(f)
     fig7 = next(c for c in data["cases"] if c["name"] == "lmtr_fig7")
-    fig, (ax_c, ax_p) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, (ax_c, ax_p, ax_m) = plt.subplots(1, 3, figsize=(15, 4))
     for key, label, style in (("lmtr", "LMTR", "-"), ("heuristic", "Heuristic (LMTR timing + footholds)", "--"),
                               ("heuristic_plain", "Heuristic (LMTR timing)", ":")):
         c = fig7[key]
         its = range(len(c["mean_cost"]))
         ax_c.plot(its, c["mean_cost"], style, label=label)
         ax_p.semilogy(its, c["mean_inf_pr"], style, label=label)
-    ax_p.axhline(fig7["acceptable_inf_pr"], color="gray", linestyle=":", linewidth=1, label="acceptable")
+        if "median_inf_pr" in c:  # older JSON files have the mean only
+            ax_m.semilogy(its, c["median_inf_pr"], style, label=label)
+    for ax in (ax_p, ax_m):
+        ax.axhline(fig7["acceptable_inf_pr"], color="gray", linestyle=":", linewidth=1, label="acceptable")
+        ax.set_xlabel("iteration")
+    ax_m.set_ylabel("median primal infeasibility")
     ax_c.set_xlabel("iteration")
-    ax_p.set_xlabel("iteration")
     ax_c.set_ylabel("mean cost")
     ax_p.set_ylabel("mean primal infeasibility")
     ax_c.set_title(f"{fig7['kind']}: {fig7['runs']} RH cycles of {fig7['tasks']} held-out tasks")

@@ -72,6 +72,10 @@ void projectOntoInitialState(const planner::TrajectoryProblem& problem, std::vec
     v[static_cast<std::size_t>(L.footVar(i, fv::kStance1Pos))] = xy.x();
     v[static_cast<std::size_t>(L.footVar(i, fv::kStance1Pos + 1))] = xy.y();
     v[static_cast<std::size_t>(L.footVar(i, fv::kStance1Pos + 2))] = L.terrain->height(xy.x(), xy.y()) + L.model.foot_radius;
+    // The second stance on the terrain too (the problem's stance_on_terrain rows): the decoded
+    // heights are a few millimetres off.
+    const auto p2 = static_cast<std::size_t>(L.footVar(i, fv::kStance2Pos));
+    v[p2 + 2] = L.terrain->height(v[p2], v[p2 + 1]) + L.model.foot_radius;
   }
   std::vector<double> lo(v.size()), hi(v.size());
   problem.variableBounds(lo.data(), hi.data());

@@ -102,8 +102,8 @@ std::vector<double> heuristicGuessWithSegmentFootholds(const planner::Trajectory
                                                        const Eigen::Ref<const Eigen::VectorXd>& tau,
                                                        const RelativeFrame& frame);
 
-// Sets base node 0 and the first footholds to the problem's initial-state target and clips
-// every variable into its bounds.
+// Sets base node 0 and the first footholds to the problem's initial-state target, puts the second
+// footholds onto the terrain, and clips every variable into its bounds.
 void projectOntoInitialState(const planner::TrajectoryProblem& problem, std::vector<double>* guess);
 
 // Makes the base spline C2 (the problem's base acceleration continuity): keeps every node's

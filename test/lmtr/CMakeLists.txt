@@ -36,3 +36,8 @@ if(TARGET stride_onboard)
   stride_add_gtest(test_lmtr_onboard_link LABEL unit SOURCES test_lmtr_onboard_link.cpp)
   add_dependencies(test_lmtr_onboard_link stride_onboard)
 endif()
+if(TARGET stride_lmtr_bench_lib)
+  stride_add_gtest(test_lmtr_bench LABEL unit
+    SOURCES test_lmtr_bench.cpp
+    LIBS stride_lmtr_bench_lib nlohmann_json::nlohmann_json)
+endif()

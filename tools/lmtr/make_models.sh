@@ -18,8 +18,8 @@ $train --dataset "$work/terrain_s1" --out "$root/models/lmtr_terrain_v1.lmtr" \
   --epochs 300 --hidden 128,128 --batch 32 --lr 1e-3 --beta 0.05 --eval-every 50 --quiet
 
 # Held-out tasks (seed 1000, not used in training).
-"$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 20 --cycles 3 --max-iter 60 \
-  --exact-hessian --warm-start-mu 1e-4 --c2 \
+"$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 30 --cycles 3 --max-iter 60 \
+  --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 \
   --out-json "$root/models/lmtr_flat_v1.fig7.json" --png "$root/models/lmtr_flat_v1.fig7.png"
 
 # Faster expert data for the MPC (0.2 s replanning, 0.25-0.85 m/s; generation resumes when re-run):

@@ -42,11 +42,11 @@ class HeuristicInitializer final : public TrajectoryInitializer {
   std::vector<double> guess(const planner::TrajectoryProblem& problem) override;
 };
 
-// Post-processing of a decoded guess (see guess()). Both are off by default: on held-out flat
-// tasks (stride_lmtr_bench, 10 tasks x 3 cycles, 60 iterations) the raw decoded guess reached
-// the acceptable infeasibility sooner than with them (41 vs 49 iterations with both on); they
-// lower the guess's own violation (acceleration jumps, dynamics residuals) but move it off the
-// expert manifold the decoder learned.
+// Post-processing of a decoded guess (see guess()). Off by default (the MPC adapter does its own
+// fits). Measured on held-out flat tasks (stride_lmtr_bench, exact Hessian and a warm start, 90
+// cycles): with both on and force_ridge 1, LMTR reaches inf_pr 1e-3 in 0.54x the heuristic's
+// iterations (raw decode: 0.75x on 30 cycles). Under Ipopt's cold quasi-Newton settings they did
+// not help (41 vs 49 iterations): there the first steps move any guess away.
 struct LmtrGuessOptions {
   bool make_base_c2 = false;
   bool fit_forces = false;
@@ -117,7 +117,9 @@ void makeBaseC2(const planner::ProblemLayout& layout, std::vector<double>* guess
 // (they are linear in the force nodes for fixed base and foot motion): one regularized step
 // f += -J^T (J J^T + ridge * max diag(J J^T) I)^-1 c over the "dynamics" rows. A small ridge
 // (the minimum-norm step) makes wild forces where few nodes act (friction cones are not enforced
-// here); 1e-3 was measured to be a good compromise.
+// here); 1e-3 was measured to be a good compromise in the MPC adapter. For a whole decoded
+// segment refined with the exact Hessian, ridge 1 was better (stride_lmtr_bench on held-out tasks:
+// 0.40x the heuristic's iterations at 1, 0.84x at 0.03, 1.19x at 1e-3).
 void fitForcesToDynamics(const planner::TrajectoryProblem& problem, std::vector<double>* guess, double ridge = 1e-3);
 
 // Receding-horizon reuse of the previous plan inside a decoded guess (the MPC at a few Hz: most of

@@ -156,6 +156,65 @@ TEST(TerrainProcessor, HolesAreFilledByAMembraneThatReproducesPlanes) {
   EXPECT_LT(worst, 1e-4) << "harmonic fill of a plane's hole should stay on the plane";
 }
 
+// A 0.20 m step down at x = 0.3 seen from above: the strip just past the edge (x in 0.32-0.40)
+// is the riser's shadow, unseen, and runs across the map (so not a membrane hole). It belongs to
+// the lower level; with the nearest measured height alone its near half took the top.
+TEST(TerrainProcessor, ShadowBeyondAStepDownTakesTheLowerLevel) {
+  ElevationMap map(GridSpec{2.0, 2.0, 0.02}, FusionParams{});
+  std::vector<Eigen::Vector3f> pts;
+  auto truth = [](double x) { return x <= 0.3 + 1e-9 ? 0.2 : 0.0; };
+  for (int r = 0; r < map.rows(); ++r)
+    for (int c = 0; c < map.cols(); ++c) {
+      const double x = map.originX() + c * map.resolution(), y = map.originY() + r * map.resolution();
+      if (x > 0.31 && x < 0.41) continue;
+      pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(truth(x)));
+    }
+  map.fuse(pts, Eigen::Vector3d(0, 0, 1), 0.0);
+  auto filledAt = [](const TerrainSnapshot& s, double x) {
+    const long c = std::lround((x - s.origin_x) / s.resolution), r = std::lround((0.0 - s.origin_y) / s.resolution);
+    return s.filled[s.index(static_cast<int>(r), static_cast<int>(c))];
+  };
+  ProcessParams nearest_only;
+  nearest_only.shadow_fill_radius_m = 0.0;
+  const auto before = TerrainProcessor(nearest_only).process(map, 0.0, 0.0, 0.0, 0.0);
+  const auto after = TerrainProcessor().process(map, 0.0, 0.0, 0.0, 0.0);
+  EXPECT_NEAR(filledAt(*before, 0.32), 0.2, 1e-4) << "nearest measured: the top, 2 cm past the edge";
+  for (double x = 0.32; x < 0.41; x += 0.02) EXPECT_NEAR(filledAt(*after, x), 0.0, 1e-4) << "x " << x;
+  EXPECT_NEAR(filledAt(*after, 0.30), 0.2, 1e-4) << "measured cells stay";
+}
+
+// The riser cost (ProcessParams::riser_cost_*): on the low side of a 0.20 m step the cost reaches
+// out to ~10 cm (H / falloff = 16 cm from the smoothed top), on the high side only the slope
+// term's few centimetres.
+TEST(TerrainProcessor, RiserCostKeepsFootholdsOffTheLowSideOfAStep) {
+  ElevationMap map(GridSpec{2.0, 2.0, 0.02}, FusionParams{});
+  std::vector<Eigen::Vector3f> pts;
+  for (int r = 0; r < map.rows(); ++r)
+    for (int c = 0; c < map.cols(); ++c) {
+      const double x = map.originX() + c * map.resolution(), y = map.originY() + r * map.resolution();
+      pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(x <= 0.3 + 1e-9 ? 0.2 : 0.0));
+    }
+  map.fuse(pts, Eigen::Vector3d(0, 0, 1), 0.0);
+  auto costAt = [](const TerrainSnapshot& s, double x) {
+    const long c = std::lround((x - s.origin_x) / s.resolution), r = std::lround((0.0 - s.origin_y) / s.resolution);
+    return s.cost[s.index(static_cast<int>(r), static_cast<int>(c))];
+  };
+  ProcessParams slope_only;
+  slope_only.riser_cost_weight = 0.0;
+  const auto sym = TerrainProcessor(slope_only).process(map, 0.0, 0.0, 0.0, 0.0);
+  const auto snap = TerrainProcessor().process(map, 0.0, 0.0, 0.0, 0.0);
+  std::printf("cost at -6, -4, 0, +4, +6, +10, +18 cm: %.3f %.3f %.3f %.3f %.3f %.3f %.3f (slope only at +6: %.3f)\n", costAt(*snap, 0.24),
+              costAt(*snap, 0.26), costAt(*snap, 0.31), costAt(*snap, 0.35), costAt(*snap, 0.37), costAt(*snap, 0.41),
+              costAt(*snap, 0.49), costAt(*sym, 0.37));
+  EXPECT_GT(costAt(*snap, 0.31), 5.0) << "at the edge";
+  EXPECT_GT(costAt(*snap, 0.35), 0.5) << "4 cm on the low side";
+  EXPECT_GT(costAt(*snap, 0.37), 10.0 * costAt(*snap, 0.24)) << "6 cm on the low side against 6 cm on the high side";
+  EXPECT_LT(costAt(*snap, 0.43), 0.01) << "beyond the reach";
+  EXPECT_LT(costAt(*snap, 0.24), 0.1);
+  EXPECT_LT(costAt(*sym, 0.37), 0.1) << "the slope term alone is small there";
+  EXPECT_NEAR(costAt(*snap, 0.24), costAt(*sym, 0.24), 1e-6) << "the high side gets no riser cost";
+}
+
 TEST(ElevationMap, RecenterKeepsWorldHeightsAndSkipsBadPoints) {
   ElevationMap map(GridSpec{1.0, 1.0, 0.05}, FusionParams{});
   std::vector<Eigen::Vector3f> pts{{0.1f, 0.1f, 0.3f}, {NAN, 0.0f, 0.0f}, {0.0f, 0.0f, INFINITY}, {9.0f, 9.0f, 0.0f}};

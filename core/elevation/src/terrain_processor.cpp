@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace stride::elevation {
 
@@ -33,15 +34,19 @@ TerrainProcessor::~TerrainProcessor() = default;
 
 namespace {
 
+void fillHoles(const TerrainSnapshot& s, double ground, double w, int n, TerrainProcessor::Impl* impl, std::vector<float>* out);
+
 // Unknown cells in two kinds. Holes (unknown components that do not touch the map border and
 // are at most max_hole_cells large: occlusion shadows, dropouts) get a harmonic membrane spanning
 // their rim: minimise sum over neighbour pairs (h_i - h_j)^2 with measured cells fixed, plus a
 // weak pull w (h_i - ground)^2; one small sparse SPD solve (CHOLMOD) for all holes. Everything
 // else unseen takes the height of the nearest measured cell (the terrain continues as seen), or
 // the ground height when nothing is measured. Solving the whole unseen map instead costs a
-// factorization of tens of thousands of unknowns per cycle (~250 ms here).
-void fillUnknown(const TerrainSnapshot& s, double ground, double w, int max_hole_cells, TerrainProcessor::Impl* impl,
-                 std::vector<float>* out) {
+// factorization of tens of thousands of unknowns per cycle (~250 ms here). Then an unknown cell
+// with a filled height at least `step` lower within shadow_radius_cells takes that lowest height
+// (ProcessParams::shadow_fill_radius_m; the step keeps slopes as they are).
+void fillUnknown(const TerrainSnapshot& s, double ground, double w, int max_hole_cells, int shadow_radius_cells, float step,
+                 TerrainProcessor::Impl* impl, std::vector<float>* out) {
   const int R = s.rows, C = s.cols;
   *out = s.raw;
   cv::Mat unknown_mask(R, C, CV_8U);
@@ -85,7 +90,25 @@ void fillUnknown(const TerrainSnapshot& s, double ground, double w, int max_hole
         (*out)[i] = label_height[static_cast<size_t>(nearest.at<int>(r, c))];
       }
     }
-  if (n == 0) return;
+  if (n > 0) fillHoles(s, ground, w, n, impl, out);
+  if (shadow_radius_cells > 0) {
+    cv::Mat lowest;
+    const cv::Mat filled(R, C, CV_32F, out->data());
+    const int k = shadow_radius_cells;
+    cv::erode(filled, lowest, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * k + 1, 2 * k + 1)), cv::Point(-1, -1), 1,
+              cv::BORDER_REPLICATE);
+    for (int r = 0; r < R; ++r)
+      for (int c = 0; c < C; ++c) {
+        const size_t i = s.index(r, c);
+        if (!s.known[i] && (*out)[i] - lowest.at<float>(r, c) >= step) (*out)[i] = lowest.at<float>(r, c);
+      }
+  }
+}
+
+// The membrane of fillUnknown over the n hole cells numbered in impl->unknown_index.
+void fillHoles(const TerrainSnapshot& s, double ground, double w, int n, TerrainProcessor::Impl* impl, std::vector<float>* out) {
+  const int R = s.rows, C = s.cols;
+  const auto& uidx = impl->unknown_index;
   auto& trip = impl->triplets;
   trip.clear();
   trip.reserve(static_cast<size_t>(n) * 5);
@@ -166,7 +189,9 @@ std::shared_ptr<const TerrainSnapshot> TerrainProcessor::process(const Elevation
     }
   }
   fillUnknown(s, ground_height, params_.unknown_ground_weight,
-              static_cast<int>(params_.max_hole_area_m2 / (s.resolution * s.resolution)), impl_.get(), &s.filled);
+              static_cast<int>(params_.max_hole_area_m2 / (s.resolution * s.resolution)),
+              static_cast<int>(std::lround(params_.shadow_fill_radius_m / s.resolution)), static_cast<float>(params_.edge_min_step_m),
+              impl_.get(), &s.filled);
 
   if (params_.foot_radius_m > 0.0) {
     // max over the disc |d| <= r of filled(p + d) + sqrt(r^2 - |d|^2) - r.
@@ -215,7 +240,29 @@ std::shared_ptr<const TerrainSnapshot> TerrainProcessor::process(const Elevation
   s.cost.resize(n);
   cv::Mat slope(s.rows, s.cols, CV_32F, s.slope.data());
   cv::magnitude(gx, gy, slope);
-  for (size_t i = 0; i < n; ++i) s.cost[i] = static_cast<float>(params_.slope_cost_weight * s.slope[i]);
+  for (size_t i = 0; i < n; ++i) s.cost[i] = static_cast<float>(params_.slope_cost_weight * s.slope[i] * s.slope[i]);
+  if (params_.riser_cost_weight > 0.0 && params_.riser_cost_falloff > 0.0) {
+    // The cone max by repeated 4-neighbour dilations, each one cell further and falloff * res lower.
+    const float drop = static_cast<float>(params_.riser_cost_falloff * s.resolution);
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    for (float v : s.smooth) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    const int steps = std::min(static_cast<int>(std::ceil((hi - lo) / drop)), std::max(s.rows, s.cols));
+    cv::Mat cone = smooth.clone(), grown;
+    const cv::Mat cross = cv::getStructuringElement(cv::MORPH_CROSS, cv::Size(3, 3));
+    for (int it = 0; it < steps; ++it) {
+      cv::dilate(cone, grown, cross, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+      cv::max(cone, grown - drop, cone);
+    }
+    for (int r = 0; r < s.rows; ++r)
+      for (int c = 0; c < s.cols; ++c) {
+        const size_t i = s.index(r, c);
+        const double rise = std::max(0.0, static_cast<double>(cone.at<float>(r, c) - s.smooth[i]));
+        s.cost[i] += static_cast<float>(params_.riser_cost_weight * rise * rise);
+      }
+  }
 
   // Edges: a height change of at least edge_min_step across two cells of the filled raw map,
   // between measured cells.

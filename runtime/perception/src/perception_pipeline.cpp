@@ -100,6 +100,7 @@ std::shared_ptr<const elevation::TerrainSnapshot> PerceptionPipeline::update(dou
   shiftHeights(&corrected->filled, dz);
   shiftHeights(&corrected->foot, dz);
   shiftHeights(&corrected->smooth, dz);
+  shiftHeights(&corrected->clearance, dz);  // the swing path rows' heights too
   return corrected;
 }
 

@@ -10,7 +10,10 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 namespace stride_sil_test {
 
@@ -63,8 +66,43 @@ inline void expectPlannedWalkToGoal(const nlohmann::json& j, int min_cycles) {
   EXPECT_LE(j["fallbacks"].get<int>(), cycles / 50) << "under 2% of the cycles fall back to the previous plan";
 }
 
+// Executed footholds: the measured foot position in the middle of every planned stance (at
+// least 5 rows, 12.5 ms, long) while a plan is in force, from a tracking CSV (stride_onboard
+// --tracking-csv, stride_sil --artifacts DIR/tracking.csv).
+inline std::vector<std::array<double, 3>> executedFootholds(const std::string& csv) {
+  std::ifstream in(csv);
+  std::string header;
+  std::getline(in, header);
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::atof(cell.c_str()));
+    if (v.size() == 39) rows.push_back(std::move(v));
+  }
+  // Columns: t, 6 base ref, 6 base meas, 12 foot ref, 12 foot meas (25..36), contact_ref, plan_in_force.
+  std::vector<std::array<double, 3>> out;
+  for (int foot = 0; foot < 4; ++foot) {
+    size_t start = 0;
+    bool in_stance = false;
+    for (size_t k = 0; k <= rows.size(); ++k) {
+      const bool stance = k < rows.size() && rows[k][38] > 0.5 && (static_cast<int>(rows[k][37]) & (1 << foot));
+      if (stance && !in_stance) start = k;
+      if (!stance && in_stance && k - start >= 5) {
+        const auto& m = rows[(start + k) / 2];
+        out.push_back({m[25 + 3 * foot], m[26 + 3 * foot], m[27 + 3 * foot]});
+      }
+      in_stance = stance;
+    }
+  }
+  return out;
+}
+
 }  // namespace stride_sil_test
 
+using stride_sil_test::executedFootholds;
 using stride_sil_test::expectPlannedWalkToGoal;
 using stride_sil_test::scenario;
 using stride_sil_test::sil;

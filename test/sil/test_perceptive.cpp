@@ -8,6 +8,8 @@
 #include <stride/runtime/scene_truth.hpp>
 #include <stride/scenario/scenario.hpp>
 
+#include "sil_run.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -78,39 +80,6 @@ PairRun runPair(const std::string& scenario, double duration, const std::string&
   ss << e.rdbuf();
   r.log = ss.str().substr(0, 3000);
   return r;
-}
-
-// Executed footholds: the measured foot position in the middle of every planned stance (at
-// least 50 ms long) while a plan is in force, from the onboard's tracking log.
-std::vector<std::array<double, 3>> executedFootholds(const std::string& csv) {
-  std::ifstream in(csv);
-  std::string header;
-  std::getline(in, header);
-  std::vector<std::vector<double>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(std::atof(cell.c_str()));
-    if (v.size() == 39) rows.push_back(std::move(v));
-  }
-  // Columns: t, 6 base ref, 6 base meas, 12 foot ref, 12 foot meas (25..36), contact_ref, plan_in_force.
-  std::vector<std::array<double, 3>> out;
-  for (int foot = 0; foot < 4; ++foot) {
-    size_t start = 0;
-    bool in_stance = false;
-    for (size_t k = 0; k <= rows.size(); ++k) {
-      const bool stance = k < rows.size() && rows[k][38] > 0.5 && (static_cast<int>(rows[k][37]) & (1 << foot));
-      if (stance && !in_stance) start = k;
-      if (!stance && in_stance && k - start >= 5) {
-        const auto& m = rows[(start + k) / 2];
-        out.push_back({m[25 + 3 * foot], m[26 + 3 * foot], m[27 + 3 * foot]});
-      }
-      in_stance = stance;
-    }
-  }
-  return out;
 }
 
 // A number from a summary, or `otherwise` when missing or null (fell_time_s is null without a fall).

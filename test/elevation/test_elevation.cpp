@@ -174,10 +174,10 @@ TEST(TerrainProcessor, ShadowBeyondAStepDownTakesTheLowerLevel) {
     const long c = std::lround((x - s.origin_x) / s.resolution), r = std::lround((0.0 - s.origin_y) / s.resolution);
     return s.filled[s.index(static_cast<int>(r), static_cast<int>(c))];
   };
-  ProcessParams nearest_only;
-  nearest_only.shadow_fill_radius_m = 0.0;
-  const auto before = TerrainProcessor(nearest_only).process(map, 0.0, 0.0, 0.0, 0.0);
-  const auto after = TerrainProcessor().process(map, 0.0, 0.0, 0.0, 0.0);
+  ProcessParams shadow_fill;
+  shadow_fill.shadow_fill_radius_m = 0.10;
+  const auto before = TerrainProcessor().process(map, 0.0, 0.0, 0.0, 0.0);
+  const auto after = TerrainProcessor(shadow_fill).process(map, 0.0, 0.0, 0.0, 0.0);
   EXPECT_NEAR(filledAt(*before, 0.32), 0.2, 1e-4) << "nearest measured: the top, 2 cm past the edge";
   for (double x = 0.32; x < 0.41; x += 0.02) EXPECT_NEAR(filledAt(*after, x), 0.0, 1e-4) << "x " << x;
   EXPECT_NEAR(filledAt(*after, 0.30), 0.2, 1e-4) << "measured cells stay";
@@ -199,10 +199,14 @@ TEST(TerrainProcessor, RiserCostKeepsFootholdsOffTheLowSideOfAStep) {
     const long c = std::lround((x - s.origin_x) / s.resolution), r = std::lround((0.0 - s.origin_y) / s.resolution);
     return s.cost[s.index(static_cast<int>(r), static_cast<int>(c))];
   };
-  ProcessParams slope_only;
+  ProcessParams walk;  // the walk's (gaitPreset)
+  walk.smooth_sigma_m = 0.025;
+  walk.slope_cost_power = 2.0;
+  walk.riser_cost_weight = 100.0;
+  ProcessParams slope_only = walk;
   slope_only.riser_cost_weight = 0.0;
   const auto sym = TerrainProcessor(slope_only).process(map, 0.0, 0.0, 0.0, 0.0);
-  const auto snap = TerrainProcessor().process(map, 0.0, 0.0, 0.0, 0.0);
+  const auto snap = TerrainProcessor(walk).process(map, 0.0, 0.0, 0.0, 0.0);
   std::printf("cost at -6, -4, 0, +4, +6, +10, +18 cm: %.3f %.3f %.3f %.3f %.3f %.3f %.3f (slope only at +6: %.3f)\n", costAt(*snap, 0.24),
               costAt(*snap, 0.26), costAt(*snap, 0.31), costAt(*snap, 0.35), costAt(*snap, 0.37), costAt(*snap, 0.41),
               costAt(*snap, 0.49), costAt(*sym, 0.37));

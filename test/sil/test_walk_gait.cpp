@@ -123,9 +123,9 @@ void expectPerceivingStepWalk(const std::string& scenario_file, const std::strin
 }
 }  // namespace
 
-// Measured when added (lockstep, perception on): four of five runs reached the goal at
-// 23.5-24.3 s with 8-10 fallbacks of 214-223 cycles, planned footholds >= 5.1 cm and executed
-// >= 3.5 cm from the edge, 41-66 s of wall time; one fell at 8.6 s (a front foot on the top,
+// Measured when added (lockstep, perception on): five of six runs reached the goal at
+// 23.5-25.0 s with 8-10 fallbacks of 214-230 cycles, planned footholds >= 5.1 cm and executed
+// >= 3.5 cm from the edge, 41-67 s of wall time; one fell at 8.6 s (a front foot on the top,
 // 4.4 cm from the edge, slid off it as the other front foot landed below). Runs with depth are
 // repeatable only while no depth datagram is lost. (The walk up the step perceiving reached its
 // goal once, at 23.8 s, and fell in three runs: a hind shank caught the riser.)

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace stride::elevation {
 
@@ -25,6 +26,10 @@ struct TerrainProcessor::Impl {
 };
 
 TerrainProcessor::TerrainProcessor(const ProcessParams& params) : params_(params), impl_(std::make_unique<Impl>()) {
+  if (!(params_.smooth_sigma_m > 0.0) || !(params_.slope_cost_power > 0.0) || !(params_.riser_cost_weight >= 0.0) ||
+      !(params_.riser_cost_falloff > 0.0) || !(params_.shadow_fill_radius_m >= 0.0))
+    throw std::invalid_argument("TerrainProcessor: smooth_sigma_m, slope_cost_power and riser_cost_falloff must be > 0, "
+                                "riser_cost_weight and shadow_fill_radius_m >= 0");
   // OpenCV's own worker threads off (process-wide): they inherited the perception thread's
   // SCHED_FIFO but not where it runs, and spun on the WBC's CPU (with cv::dilate: WBC misses 0.01%
   // -> 4%, the simulator's steps late 854 times in a minute). The maps here are 200 x 200 cells.
@@ -240,8 +245,8 @@ std::shared_ptr<const TerrainSnapshot> TerrainProcessor::process(const Elevation
   s.cost.resize(n);
   cv::Mat slope(s.rows, s.cols, CV_32F, s.slope.data());
   cv::magnitude(gx, gy, slope);
-  for (size_t i = 0; i < n; ++i) s.cost[i] = static_cast<float>(params_.slope_cost_weight * s.slope[i] * s.slope[i]);
-  if (params_.riser_cost_weight > 0.0 && params_.riser_cost_falloff > 0.0) {
+  for (size_t i = 0; i < n; ++i) s.cost[i] = static_cast<float>(params_.slope_cost_weight * std::pow(static_cast<double>(s.slope[i]), params_.slope_cost_power));
+  if (params_.riser_cost_weight > 0.0) {
     // The cone max by repeated 4-neighbour dilations, each one cell further and falloff * res lower.
     const float drop = static_cast<float>(params_.riser_cost_falloff * s.resolution);
     float lo = std::numeric_limits<float>::infinity(), hi = -lo;

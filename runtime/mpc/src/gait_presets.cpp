@@ -24,6 +24,15 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     // WBC missed 0.7-4% of its ticks in four runs, at 60 0.02-0.05% in two 20 s runs (later 60 s
     // runs: 0.24-1.4%, in bursts, so not the only cause).
     p.swing_max_vertical_acceleration = 40.0;
+    // The perceived 0.20 m step (lockstep, stride_sil step_down_0.20 / step_up_0.20 --gait walk):
+    // with these the walk down reached its goal in 4 of 5 runs (before: fell at 13.7 s, hind
+    // feet on the perceived edge, which lay 6-8 cm past the true one). The trot keeps the
+    // defaults: with these its run on step_up_0.20 fell at 4.1-4.8 s (without them after 6 s),
+    // and it falls on the step either way.
+    p.map_shadow_fill_radius_m = 0.10;
+    p.foothold_slope_sigma_m = 0.025;
+    p.foothold_slope_power = 2.0;
+    p.foothold_riser_cost_weight = 100.0;
   } else {
     // Trot: diagonal pairs (LF+RH, RF+LH) half a cycle apart, 0.3 s swings.
     p.rate_hz = 10.0;

@@ -103,6 +103,10 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
     // the trot up the step (the swing still caught on the riser) and is left off.
     // Swings keep above the map widened by the foot and 1 cm (the planner's swing path rows).
     pc.pipeline.process.clearance_radius_m = robot_.footRadius() + planner::PlannerParams{}.swing_path_margin;
+    pc.pipeline.process.shadow_fill_radius_m = preset_.map_shadow_fill_radius_m;
+    pc.pipeline.process.smooth_sigma_m = preset_.foothold_slope_sigma_m;
+    pc.pipeline.process.slope_cost_power = preset_.foothold_slope_power;
+    pc.pipeline.process.riser_cost_weight = preset_.foothold_riser_cost_weight;
     auto pose = [this](double at, PerceptionPose* p) {
       wbc::WbcState s;
       if (options_.lockstep && !history_.waitFor(at)) return false;

@@ -20,28 +20,29 @@ struct TerrainFeature {
 };
 
 struct ProcessParams {
-  // Foothold cost = weight * |grad h_smooth|^2, h_smooth the filled map blurred by sigma: the
-  // profile of BoxTerrain's edge cost (a 0.20 m step: ~10 at the edge, 2.4 at 3 cm, 0.2 at 5 cm).
-  // Before, weight * |grad| with sigma 0.04 m: a hill 2 at its peak and 1.5 at 3 cm, but 0.2 still
-  // 8 cm away; the walk's hind footholds stayed behind it (step_down_0.20 perceiving: the hind
-  // feet stepped in place 8 cm before the edge for 10 s) and crossed within 1 cm of the edge.
-  double smooth_sigma_m = 0.025;
+  // Foothold cost = weight * |grad h_smooth|^power, h_smooth the filled map blurred by sigma.
+  // The walking stack's walk uses power 2 at sigma 0.025 m (BoxTerrain's edge-cost profile: a
+  // 0.20 m step ~8 at the edge, 0.3 at 4 cm); with power 1 at 0.04 m (these defaults, the trot's)
+  // 0.2 is still 8 cm away and the walk's hind feet stepped in place 8 cm before the perceived
+  // edge of step_down_0.20 for 10 s, then crossed within 1 cm of it.
+  double smooth_sigma_m = 0.04;
   double slope_cost_weight = 1.0;
+  double slope_cost_power = 1.0;
   // Plus riser_cost_weight * r^2 on the low side of a riser: r = max over q of h(q) - falloff |p - q|
-  // less h(p) (h_smooth, distances 4-neighbour); past a 0.20 m step the cost is 0.8 at 4 cm, 0.3 at
-  // 6 cm, 0 at 10 cm. A foot landing just past a step down took the front shank onto the edge (the
-  // perceived walk down fell so with footholds 9.5 cm past it); the slope cost alone is symmetric.
-  double riser_cost_weight = 100.0;
+  // less h(p) (h_smooth, distances 4-neighbour); at weight 100 (the walk's) past a 0.20 m step the
+  // cost is 0.8 at 4 cm, 0.3 at 6 cm, 0 at 10 cm. Without it the perceived walk down fell: a front
+  // foot landed 9.5 cm past the edge and its shank caught the edge. 0: off.
+  double riser_cost_weight = 0.0;
   double riser_cost_falloff = 1.25;  // m of height per m of distance
   double unknown_ground_weight = 0.0;  // pull of hole cells towards the ground height (0: pure membrane)
   double max_hole_area_m2 = 0.5;     // unknown regions up to this size inside the map are holes
                                      // (membrane fill); the rest takes the nearest measured height
   // An unknown cell with a filled height at least edge_min_step_m lower within this radius takes
-  // that lowest height: the unseen strip
-  // beyond a step down (the riser's shadow from a camera above) belongs to the lower level. With
-  // the nearest measured height alone, its near half took the top's height and moved the edge
-  // out by half the shadow (step_down_0.20: perceived 6-8 cm beyond the true edge). 0: off.
-  double shadow_fill_radius_m = 0.10;
+  // that lowest height: the unseen strip beyond a step down (the riser's shadow from a camera
+  // above) belongs to the lower level. With the nearest measured height alone its near half took
+  // the top's height and moved the edge out by half the shadow (step_down_0.20: perceived 6-8 cm
+  // beyond the true edge). 0 (default): off; the walk uses 0.10 m.
+  double shadow_fill_radius_m = 0.0;
   double edge_min_step_m = 0.04;     // a height change at least this large across 2 cells is an edge
   double edge_min_length_m = 0.25;   // shorter edge segments are discarded
   double edge_probe_m = 0.08;        // dz is measured this far either side of the edge

@@ -35,6 +35,12 @@ struct GaitPreset {
   int max_iterations = 10;
   double refresh_budget_fraction = 0.7;  // MpcRuntimeConfig's: share of a solve with in-solver refreshes
   double swing_max_vertical_acceleration = planner::PlannerParams{}.swing_path_max_vertical_acceleration;  // m/s^2
+  // The perception's step handling (elevation::ProcessParams of the same names; defaults: off,
+  // the slope cost |grad| at 0.04 m).
+  double map_shadow_fill_radius_m = 0.0;
+  double foothold_slope_sigma_m = 0.04;
+  double foothold_slope_power = 1.0;
+  double foothold_riser_cost_weight = 0.0;
 };
 // "walk": the paper's 1 Hz, 3 s horizon; "trot": 1.2 s horizon (paper: 2 Hz over 1 s; the
 // target here 10 Hz). The rate passed overrides the preset's (<= 0 keeps it).

@@ -169,6 +169,80 @@ TEST(KktLdl, RefactorsNewValuesOnTheSamePatternInPlace) {
   }
 }
 
+TEST(KktLdl, DenseCouplingRowsGoThroughTheFourColumnPanels) {
+  // Twelve rows coupled to every primal row (as Ipopt's limited-memory rows are) end the order in
+  // one dense supernode of >= 12 columns, which is factored in panels of four columns.
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int nx = 90, m = 30, dense = 12;
+  Triplets T = makeKkt(nx, m, rng, 0.0, false, false);
+  for (int r = 0; r < dense; ++r) {
+    const int row = T.n + r;
+    T.add(row, row, -1.0 - u(rng) * u(rng));
+    for (int c = 0; c < nx; ++c) T.add(row, c, 0.3 * u(rng));
+  }
+  T.n += dense;
+  for (int round = 0; round < 2; ++round) {
+    if (round == 1)  // new values on the same pattern: the cached supernodes again
+      for (size_t k = 0; k < T.a.size(); ++k) T.a[k] *= T.irn[k] == T.jcn[k] ? 1.0 + 0.5 * std::abs(u(rng)) : 1.0 + 0.3 * u(rng);
+    Factor F = factorize(T);
+    ASSERT_EQ(F.info[0], 0) << "round " << round;
+    const Eigen::MatrixXd K = T.dense();
+    EXPECT_EQ(F.info[14], negativeEigenvalues(K)) << "round " << round;
+    EXPECT_EQ(F.info[14], m + dense) << "round " << round;
+    const Eigen::VectorXd b = Eigen::VectorXd::Random(T.n);
+    const Eigen::VectorXd x = solveWith(F, T.n, b);
+    EXPECT_LE((K * x - b).norm(), 1e-10 * (K.norm() * x.norm() + b.norm())) << "round " << round;
+  }
+}
+
+TEST(KktLdl, ACachedOrderThatMeetsAZeroPivotIsRemadeFromTheSameValues) {
+  // The order pairs each multiplier row with a primal neighbour by its values. Zeroing those
+  // entries (all duplicates too) on the same pattern makes the kept order meet a zero pivot: the
+  // factorization then orders again from values it takes back from its own sums (Ipopt's are
+  // overwritten by then) and must solve the new system exactly.
+  std::mt19937 rng(31);
+  Triplets T = makeKkt(40, 16, rng, 0.0, false, false);
+  Factor F = factorize(T);
+  ASSERT_EQ(F.info[0], 0);
+  const std::vector<int> order_before(F.ikeep.begin(), F.ikeep.begin() + T.n);
+  // A multiplier row whose entries towards rows eliminated before it (its partner among them)
+  // are zeroed has a zero pivot in the kept order: nothing reaches its diagonal (delta_c = 0).
+  std::vector<int> position(static_cast<size_t>(T.n));
+  for (int k = 0; k < T.n; ++k) position[order_before[k]] = k;
+  int zeroed_rows = 0;
+  for (int r = 40; r < T.n && zeroed_rows < 3; ++r) {
+    bool before = false, after = false;
+    for (size_t k = 0; k < T.a.size(); ++k) {
+      const int i = T.irn[k] - 1, j = T.jcn[k] - 1, c = i == r ? j : (j == r ? i : -1);
+      if (c < 0 || c == r || T.a[k] == 0.0) continue;
+      (position[c] < position[r] ? before : after) = true;
+    }
+    if (!before || !after) continue;  // keep the row's rank
+    for (size_t k = 0; k < T.a.size(); ++k) {
+      const int i = T.irn[k] - 1, j = T.jcn[k] - 1, c = i == r ? j : (j == r ? i : -1);
+      if (c >= 0 && c != r && position[c] < position[r]) T.a[k] = 0.0;
+    }
+    ++zeroed_rows;
+  }
+  ASSERT_GT(zeroed_rows, 0);
+  int icntl[30];
+  double cntl[5];
+  stride_kkt_ldl_init(icntl, cntl);
+  int n = T.n, nz = static_cast<int>(T.a.size());
+  std::vector<int> iw1(2 * static_cast<size_t>(n));
+  std::copy(T.a.begin(), T.a.end(), F.a.begin());
+  stride_kkt_ldl_factor(&n, &nz, T.irn.data(), T.jcn.data(), F.a.data(), &F.la, F.iw.data(), &F.liw, F.ikeep.data(),
+                        &F.nsteps, &F.maxfrt, iw1.data(), icntl, cntl, F.info);
+  ASSERT_EQ(F.info[0], 0);
+  EXPECT_NE(std::vector<int>(F.ikeep.begin(), F.ikeep.begin() + n), order_before) << "the order was not remade";
+  const Eigen::MatrixXd K = T.dense();
+  EXPECT_EQ(F.info[14], negativeEigenvalues(K));
+  const Eigen::VectorXd b = Eigen::VectorXd::Random(n);
+  const Eigen::VectorXd x = solveWith(F, n, b);
+  EXPECT_LE((K * x - b).norm(), 1e-9 * (K.norm() * x.norm() + b.norm()));
+}
+
 TEST(KktLdl, InertiaOfAnIndefiniteHessianIsExact) {
   // With an indefinite H the factorization may still succeed (then its inertia is exact, by
   // Sylvester's law) or report a zero pivot; it must never give a wrong count.

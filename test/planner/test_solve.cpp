@@ -7,12 +7,18 @@
 
 #include <gtest/gtest.h>
 
+#include <dlfcn.h>
+
 #include <cmath>
 #include <functional>
 #include <iostream>
 
 using namespace stride;
 using namespace stride::planner;
+
+namespace Ipopt {
+double CpuTime();  // defined by the planner library over libipopt's (ipopt_solver.cpp)
+}
 
 namespace {
 SolveResult solveCase(const std::string& name, const SolverOptions* o = nullptr) {
@@ -150,6 +156,22 @@ TEST(SolveApi, WallTimeLimitStopsWithAFailureStatus) {
   const SolveResult r = solveCase("walk_3.0s_flat", &o);
   EXPECT_FALSE(r.stats.converged);
   EXPECT_NE(r.stats.status.find("user_requested_stop"), std::string::npos) << r.stats.status;
+}
+
+// libipopt's calls of Ipopt::CpuTime go through its PLT to the first definition in the global
+// lookup scope, which RTLD_DEFAULT searches in the same order: it must be the planner's (this
+// executable's), not libipopt's getrusage-based one.
+TEST(SolveApi, IpoptTaskTimersBindToThePlannersClock) {
+  void* bound = dlsym(RTLD_DEFAULT, "_ZN5Ipopt7CpuTimeEv");
+  ASSERT_NE(bound, nullptr);
+  EXPECT_EQ(bound, reinterpret_cast<void*>(&Ipopt::CpuTime));
+  Dl_info info{};
+  ASSERT_NE(dladdr(bound, &info), 0);
+  EXPECT_EQ(std::string(info.dli_fname).find("libipopt"), std::string::npos) << info.dli_fname;
+  const double t0 = Ipopt::CpuTime();
+  const SolveResult r = solveCase("trot_1.2s_flat");
+  EXPECT_TRUE(r.stats.converged) << r.stats.status;
+  EXPECT_GE(Ipopt::CpuTime() - t0, 1e-3 * r.stats.solve_ms);
 }
 
 TEST(SolveApi, IterationCapGivesAnHonestStatus) {

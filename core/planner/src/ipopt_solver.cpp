@@ -9,6 +9,7 @@
 #include <IpIpoptData.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
+#include <IpUtils.hpp>
 
 #include <dlfcn.h>
 
@@ -20,6 +21,23 @@
 #include <limits>
 #include <mutex>
 #include <stdexcept>
+
+// Ipopt 3.11 times each of its tasks (IpTimedTask.hpp, inline) with Ipopt::CpuTime() and
+// Ipopt::SysTime(), one getrusage call each at every start and end: ~7,400 calls per solve of
+// trot_1.2s_flat (callgrind), each a kernel entry that takes the run-queue lock. With these
+// definitions bound instead, a solve took 13-15 % less CPU time (stride_bench planner, same run,
+// 24 iterations either way). stride reads none of Ipopt's timings (print_timing_statistics no,
+// no max_cpu_time; SolverStats measures its own clocks around OptimizeTNLP). libipopt calls both
+// through its PLT, and the executable's symbols come first in the lookup (the linker exports
+// these because libipopt's dynamic symbols name them; test_planner_solve checks the binding).
+// CpuTime is wall-clock seconds from the vDSO, an upper bound of the CPU time (max_cpu_time, if
+// ever set, would act as a wall-time limit); system time is not measured.
+namespace Ipopt {
+Number CpuTime() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+Number SysTime() { return 0.0; }
+}  // namespace Ipopt
 
 namespace stride::planner {
 

@@ -1,6 +1,6 @@
 // stride_bench planner [--case NAME] [--runs N] [--max-iter N] [--lbfgs|--exact-hessian]
 //                      [--linear-solver ldl|mumps] [--param name=value]... [--ipopt name=value]...
-//                      [--cases-dir DIR] [--mpc-defaults] [--fresh-kkt-analysis] --json
+//                      [--cases-dir DIR] [--mpc-defaults] [--fresh-kkt-analysis] [--cubic-guess] --json
 // Solves each benchmark task from its naive guess N times (a fresh Ipopt application every
 // solve, planner::coldStartOptions(), or SolverOptions{} as the MPC uses with --mpc-defaults) and prints one JSON object per case: wall-time statistics, problem size, iterations,
 // convergence, final cost and primal infeasibility, and physics checks at 10x the constraint rate.
@@ -45,6 +45,7 @@ int runPlanner(int argc, char** argv) {
   planner::SolverOptions base_opt = planner::coldStartOptions();
   bool mpc_defaults = false;
   bool fresh_kkt_analysis = false;
+  init::NaiveGuessOptions guess_opt;
   std::vector<std::pair<std::string, std::string>> user_ipopt;  // applied after the preset's
   std::string dir = std::string(STRIDE_BENCH_CASES_DIR);
   try {
@@ -68,6 +69,7 @@ int runPlanner(int argc, char** argv) {
       else if (a == "--cases-dir") dir = next();
       else if (a == "--mpc-defaults") mpc_defaults = true;
       else if (a == "--fresh-kkt-analysis") fresh_kkt_analysis = true;
+      else if (a == "--cubic-guess") guess_opt.base_profile = init::NaiveGuessOptions::BaseProfile::kCubic;
       else if (a == "--linear-solver") base_opt.linear_solver = next();
       else if (a == "--param") {
         const auto p = kv(next());
@@ -110,7 +112,7 @@ int runPlanner(int argc, char** argv) {
         // Problem construction and the guess are part of a planning cycle: timed separately.
         const auto t0 = std::chrono::steady_clock::now();
         planner::TrajectoryProblem problem(model, params, tf.task);
-        const std::vector<double> guess = init::naiveGuess(problem);
+        const std::vector<double> guess = init::naiveGuess(problem, guess_opt);
         const double setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         planner::SolverOptions opt = base_opt;
         if (fresh_kkt_analysis) stride_kkt_ldl_clear_cache();
@@ -123,6 +125,7 @@ int runPlanner(int argc, char** argv) {
         cons = problem.numConstraints();
         nnz = problem.jacobianNonZeros();
         out["setup_ms"] = setup_ms;
+        if (r == 0) out["guess_worst_violation"] = problem.describeWorstViolation(guess.data());
       }
       const planner::PhysicsReport ph = planner::checkPhysics(last.solution, params.dt_dynamics / 10.0);
       const planner::PlannerParams& P = params;
@@ -154,6 +157,7 @@ int runPlanner(int argc, char** argv) {
       out["feet_with_durations_moved"] = durations_moved;
       out["hessian"] = base_opt.exact_hessian ? "exact" : "limited-memory";
       out["linear_solver"] = last.stats.linear_solver;
+      out["guess"] = guess_opt.base_profile == init::NaiveGuessOptions::BaseProfile::kCubic ? "cubic" : "linear";
       out["solver_options"] = mpc_defaults ? "SolverOptions{} (MPC)" : "coldStartOptions()";
       out["min_refinement_steps"] = base_opt.min_refinement_steps;
       nlohmann::json ipopt_opts = nlohmann::json::object();

@@ -304,7 +304,7 @@ std::string loadKktLdl() {
 SolverOptions coldStartOptions() {
   SolverOptions o;
   o.min_refinement_steps = 0;
-  o.ipopt_options = {{"limited_memory_aug_solver", "extended"}};
+  o.ipopt_options = {{"limited_memory_aug_solver", "extended"}, {"fast_step_computation", "yes"}};
   return o;
 }
 

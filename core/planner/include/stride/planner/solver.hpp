@@ -33,6 +33,16 @@
 // actually run AVX2 on this CPU (the arch=haswell clones had fallen back to SSE2), one
 // equilibration pass, four-column register-blocked updates, and the symbolic analysis reused
 // across solves of one pattern (the bench's runs, the MPC's cycles; first_run_ms in the bench).
+// Session 5 (callgrind, one later coldStartOptions() solve of trot_1.2s_flat, 24 iterations
+// throughout): 309.8 M -> 250.7 M instructions. Ipopt's task timers made ~7,400 getrusage calls
+// per solve, kernel time callgrind does not count: now bound to a vDSO clock (ipopt_solver.cpp),
+// 13-15 % less CPU time alone. The LDL^T factors diagonal blocks in four-column panels and merges
+// small sibling supernodes (7.82 -> 6.14 M instructions per factorization); fast_step_computation
+// in coldStartOptions() skips the step residuals (-4 %). Ipopt options that change the iterates
+// (mu_init, mu_oracle, quality-function settings, adaptive_mu_globalization, bound pushes,
+// L-BFGS history, update type and initialization, nlp scaling, alpha_for_y, corrector types,
+// least-squares initializations; ~60 tried) gave no fewer than 24 iterations; nor did the naive
+// guess's cubic base profile (37).
 // Earlier levers, measured with MUMPS:
 //  - OpenBLAS cut MUMPS's instructions by 37 %; with ldl it changes nothing measurable.
 //  - Exact Hessian (exact_hessian, tested against finite differences): the Lagrangian is strongly
@@ -98,7 +108,10 @@ struct SolverOptions {
 // the defaults with min_refinement_steps = 0 and Ipopt's limited_memory_aug_solver "extended"
 // (the L-BFGS update's 2 x history columns become rows of the KKT matrix, 1021 instead of 1009
 // on trot_1.2s_flat: one factorization ~2 M instructions dearer, but no 12 extra back-solves per
-// iteration; the same iterates on 5 of the 6 bench cases). The MPC keeps SolverOptions{} (its
+// iteration; the same iterates on 5 of the 6 bench cases), and fast_step_computation "yes"
+// (Ipopt takes each step's solution without computing its residual, so it neither refines it
+// nor raises the pivot tolerance for it: the same iterations, final costs and violations on
+// the 6 bench cases, 4 % fewer instructions per solve of trot_1.2s_flat). The MPC keeps SolverOptions{} (its
 // closed loop was tuned on those). Tried and not taken: slack_bound_push/frac 1e-4 made trot_2.4s_step_0.2m
 // converge in 61-67 iterations whatever the KKT solver's rounding, but trot_step_up_box and it
 // then end in plans whose swing feet dip 4 cm into the ground between samples.

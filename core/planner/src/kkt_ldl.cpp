@@ -329,10 +329,13 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
   // elimination tree is still a valid block here: its rows are the union of its columns' (the
   // structure below takes its columns' entries and all their children's update rows), its
   // missing entries are explicit zeros, and the order of elimination, so every pivot, is the
-  // same. On the 25 KKT matrices of a trot_1.2s_flat solve the sibling merge took the
-  // supernodes from 219 (180 of one or two columns) to 92 (14), the entries updated one by one
-  // through index lists from 179 k to 110 k per factorization (L: 78.6 k -> 81.6 k entries),
-  // and callgrind 6.79 -> 6.14 M instructions per factorization.
+  // same. On the 25 KKT matrices of a trot_1.2s_flat solve the sibling merge (up to 4 columns,
+  // < 50 % explicit zeros estimated) took the supernodes from 219 (180 of one or two columns) to
+  // 132, the entries updated one by one through index lists from 179 k to 126 k per
+  // factorization (L: 78.6 k -> 79.3 k entries), and callgrind 6.79 -> 6.32 M instructions per
+  // factorization. Limits up to 16 columns and 70 % gave 6.14-6.30 M; the bench's iterations
+  // stayed the same except trot_2.4s_step_0.2m's, which took 93-161 with the 7 limits tried
+  // (rounding; 97 without the merge): these limits gave 93.
   std::vector<Int> first;
   {
     struct Group {
@@ -367,7 +370,7 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
         if (pg < 0 || pg != parent[cur.f + cur.k - 1]) break;
         const Int k = g.k + cur.k, m = k + std::max(g.m - g.k, cur.m - cur.k);
         const double total = entries(k, m), nnz = g.nnz + cur.nnz, zeros = (total - nnz) / total;
-        if (!(k <= 8 && zeros < 0.6)) break;
+        if (!(k <= 4 && zeros < 0.5)) break;
         cur = Group{g.f, k, m, nnz};
         groups.pop_back();
       }

@@ -329,13 +329,15 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
   // elimination tree is still a valid block here: its rows are the union of its columns' (the
   // structure below takes its columns' entries and all their children's update rows), its
   // missing entries are explicit zeros, and the order of elimination, so every pivot, is the
-  // same. On the 25 KKT matrices of a trot_1.2s_flat solve the sibling merge (up to 4 columns,
-  // < 50 % explicit zeros estimated) took the supernodes from 219 (180 of one or two columns) to
-  // 132, the entries updated one by one through index lists from 179 k to 126 k per
-  // factorization (L: 78.6 k -> 79.3 k entries), and callgrind 6.79 -> 6.32 M instructions per
-  // factorization. Limits up to 16 columns and 70 % gave 6.14-6.30 M; the bench's iterations
-  // stayed the same except trot_2.4s_step_0.2m's, which took 93-161 with the 7 limits tried
-  // (rounding; 97 without the merge): these limits gave 93.
+  // same. On the 25 KKT matrices of a trot_1.2s_flat solve the sibling merge (up to 8 columns,
+  // < 50 % explicit zeros estimated) cut the entries updated one by one through index lists
+  // from 179 k to ~120 k per factorization and callgrind's count from 6.79 to 6.23 M
+  // instructions per factorization (limits from 4 to 16 columns and 50-70 %: 6.14-6.32 M).
+  // The limits change only rounding, but both the bench and the closed loop are sensitive to
+  // it: trot_2.4s_step_0.2m took 93-161 iterations over 7 limits (97 without the merge; these:
+  // 116), and the lockstep flat_goal_3m trot (20 iterations a cycle) reached the goal with
+  // 0 fallbacks and 3.5-7.7 mm RMSE with four of five limits tried (these: 3.5 mm) but fell
+  // with 16 columns / 50 %, whose solves were as accurate (relative residuals <= 1.5e-12).
   std::vector<Int> first;
   {
     struct Group {
@@ -370,7 +372,7 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
         if (pg < 0 || pg != parent[cur.f + cur.k - 1]) break;
         const Int k = g.k + cur.k, m = k + std::max(g.m - g.k, cur.m - cur.k);
         const double total = entries(k, m), nnz = g.nnz + cur.nnz, zeros = (total - nnz) / total;
-        if (!(k <= 4 && zeros < 0.5)) break;
+        if (!(k <= 8 && zeros < 0.5)) break;
         cur = Group{g.f, k, m, nnz};
         groups.pop_back();
       }

@@ -34,10 +34,10 @@
 // equilibration pass, four-column register-blocked updates, and the symbolic analysis reused
 // across solves of one pattern (the bench's runs, the MPC's cycles; first_run_ms in the bench).
 // Session 5 (callgrind, one later coldStartOptions() solve of trot_1.2s_flat, 24 iterations
-// throughout): 309.8 M -> 256.3 M instructions. Ipopt's task timers made ~7,400 getrusage calls
+// throughout): 309.8 M -> 253.8 M instructions. Ipopt's task timers made ~7,400 getrusage calls
 // per solve, kernel time callgrind does not count: now bound to a vDSO clock (ipopt_solver.cpp),
 // 13-15 % less CPU time alone. The LDL^T factors diagonal blocks in four-column panels and merges
-// small sibling supernodes (7.82 -> 6.32 M instructions per factorization); fast_step_computation
+// small sibling supernodes (7.82 -> 6.23 M instructions per factorization); fast_step_computation
 // in coldStartOptions() skips the step residuals (-4 %). Ipopt options that change the iterates
 // (mu_init, mu_oracle, quality-function settings, adaptive_mu_globalization, bound pushes,
 // L-BFGS history, update type and initialization, nlp scaling, alpha_for_y, corrector types,

@@ -324,20 +324,7 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
   // Fundamental supernodes: column j joins j - 1 when j is its parent and L(:, j - 1) is
   // L(:, j) plus the diagonal. Then relaxed amalgamation: a supernode whose parent follows it is
   // merged into the parent when few explicit zeros come with it (more columns per dense block,
-  // fewer fronts and update matrices; the thresholds are CHOLMOD's defaults), and small siblings
-  // are merged with each other (below). A block of columns that are not a chain of the
-  // elimination tree is still a valid block here: its rows are the union of its columns' (the
-  // structure below takes its columns' entries and all their children's update rows), its
-  // missing entries are explicit zeros, and the order of elimination, so every pivot, is the
-  // same. On the 25 KKT matrices of a trot_1.2s_flat solve the sibling merge (up to 8 columns,
-  // < 50 % explicit zeros estimated) cut the entries updated one by one through index lists
-  // from 179 k to ~120 k per factorization and callgrind's count from 6.79 to 6.23 M
-  // instructions per factorization (limits from 4 to 16 columns and 50-70 %: 6.14-6.32 M).
-  // The limits change only rounding, but both the bench and the closed loop are sensitive to
-  // it: trot_2.4s_step_0.2m took 93-161 iterations over 7 limits (97 without the merge; these:
-  // 116), and the lockstep flat_goal_3m trot (20 iterations a cycle) reached the goal with
-  // 0 fallbacks and 3.5-7.7 mm RMSE with four of five limits tried (these: 3.5 mm) but fell
-  // with 16 columns / 50 %, whose solves were as accurate (relative residuals <= 1.5e-12).
+  // fewer fronts and update matrices; the thresholds are CHOLMOD's defaults).
   std::vector<Int> first;
   {
     struct Group {
@@ -358,21 +345,6 @@ std::vector<Int> buildSymbolic(const Pattern& P, Int nz, const Int* irn, const I
         const Int k = g.k + cur.k, m = g.k + cur.m;
         const double total = entries(k, m), nnz = g.nnz + cur.nnz, zeros = (total - nnz) / total;
         if (!(k <= 4 || (k <= 16 && zeros < 0.8) || (k <= 48 && zeros < 0.1) || zeros < 0.05)) break;
-        cur = Group{g.f, k, m, nnz};
-        groups.pop_back();
-      }
-      // Siblings too (the same parent, adjacent in the postorder): their columns share no rows,
-      // but their updates mostly go to the same rows of the same targets. One block of both
-      // makes one dense update (the four-column kernels) where each made its own one- or
-      // two-column update scattered entry by entry. The union's rows are estimated as the
-      // larger of the two (nested structures); the block then has explicit zeros.
-      while (!groups.empty()) {
-        const Group& g = groups.back();
-        const Int pg = parent[g.f + g.k - 1];
-        if (pg < 0 || pg != parent[cur.f + cur.k - 1]) break;
-        const Int k = g.k + cur.k, m = k + std::max(g.m - g.k, cur.m - cur.k);
-        const double total = entries(k, m), nnz = g.nnz + cur.nnz, zeros = (total - nnz) / total;
-        if (!(k <= 8 && zeros < 0.5)) break;
         cur = Group{g.f, k, m, nnz};
         groups.pop_back();
       }
@@ -703,24 +675,13 @@ STRIDE_KKT_KERNEL void subtractProducts4(double* __restrict d0, double* __restri
   }
 }
 
-// x[i] *= inv, magnitude[i] += |x[i] (before) * x[i] (after)|, i < len: a column of L from its
-// pivot, and the size of the terms the later pivots of its rows take from it.
-STRIDE_KKT_KERNEL void scaleColumn(double* __restrict x, double* __restrict magnitude, Int len, double inv) {
-  for (Int i = 0; i < len; ++i) {
-    const double y = x[i], l = y * inv;
-    magnitude[i] += std::abs(l * y);
-    x[i] = l;
-  }
-}
-
 enum class Numeric { kOk, kZeroPivot };
 
 // Supernodal LDL^T without pivoting over the supernodes of `blob`, right-looking: a factored
 // supernode's update goes straight into the blocks of the supernodes it updates (each update
 // entry moves once). vals: Ipopt's nz triplet values. Writes D (n), the symmetric scaling S (n,
 // both in the permuted order) and the blocks Lx.
-Numeric numeric(const Int* blob, const double* vals, std::vector<double>* uv_out, double* D, double* S, double* Lx,
-                Int* negative, Int* failed_at) {
+Numeric numeric(const Int* blob, const double* vals, double* D, double* S, double* Lx, Int* negative, Int* failed_at) {
   const Int n = blob[kN], nz = blob[kNz], ns = blob[kNumSuper], nu = blob[kNumUniq];
   const Int* first = blob + blob[kOffFirst];
   const Int* row_ptr = blob + blob[kOffRowPtr];
@@ -734,9 +695,7 @@ Numeric numeric(const Int* blob, const double* vals, std::vector<double>* uv_out
   const Int* uniq_row = blob + blob[kOffUniqRow];
   const Int* uniq_col = blob + blob[kOffUniqCol];
 
-  // vals may be the memory D, S and Lx are written to: it is read here, before anything is written.
-  std::vector<double>& uv = *uv_out;
-  uv.assign(static_cast<size_t>(nu), 0.0);
+  std::vector<double> uv(static_cast<size_t>(nu), 0.0);
   for (Int t = 0; t < nz; ++t)
     if (trip_uniq[t] >= 0) uv[trip_uniq[t]] += vals[t];
   // Symmetric scaling S_j = 1 / sqrt(max_i |a_ij|) (one Ruiz pass): every entry of diag(S) A
@@ -776,46 +735,31 @@ Numeric numeric(const Int* blob, const double* vals, std::vector<double>* uv_out
   // Scratch, not initialized: every entry is written before it is read.
   const std::unique_ptr<double[]> update(new double[4 * (static_cast<size_t>(blob[kMaxUpdate]) + 1)]);
   const std::unique_ptr<double[]> coef(new double[4 * (static_cast<size_t>(blob[kMaxFront]) + 1)]);
-  // The block's rows' magnitudes, contiguous while the block is factored (the same sums, in the
-  // same order, as accumulating them in place).
-  const std::unique_ptr<double[]> mag(new double[static_cast<size_t>(blob[kMaxFront]) + 1]);
   *negative = 0;
   for (Int s = 0; s < ns; ++s) {
     const Int f = first[s], k = first[s + 1] - f, m = row_ptr[s + 1] - row_ptr[s], mu = m - k;
     const Int* R = rows + row_ptr[s];
     double* B = Lx + lx_ptr[s];
-    double* g = mag.get();
-    for (Int i = 0; i < m; ++i) g[i] = magnitude[R[i]];
-    // Dense LDL^T of the block's k columns, left-looking in panels of four columns: a panel takes
-    // the updates of the columns before it in one register-blocked pass (subtractProducts4), then
-    // its columns are factored one by one.
-    for (Int c0 = 0; c0 < k; c0 += 4) {
-      const Int w = std::min<Int>(4, k - c0);
-      if (w == 4 && c0 > 0) {
-        double* c4 = coef.get();
-        for (Int q = 0; q < 4; ++q)
-          for (Int j = 0; j < c0; ++j) c4[q * c0 + j] = B[static_cast<size_t>(j) * m + c0 + q] * D[f + j];
-        double* d0 = B + static_cast<size_t>(c0) * m + c0;
-        // Rows c0.. of the four columns; a column's rows above its diagonal are the strict upper
-        // part of the block, never read.
-        subtractProducts4(d0, d0 + m, d0 + 2 * m, d0 + 3 * m, m - c0, B + c0, m, c4, c0);
+    // Dense LDL^T of the block's k columns, left-looking: column c takes the updates of the
+    // columns before it, then gives its pivot.
+    for (Int c = 0; c < k; ++c) {
+      double* bc = B + static_cast<size_t>(c) * m;
+      for (Int j = 0; j < c; ++j) coef[j] = B[static_cast<size_t>(j) * m + c] * D[f + j];
+      subtractColumns(bc + c, m - c, B + c, m, coef.get(), c);
+      const double d = bc[c];
+      if (!(std::abs(d) > tiny + 1e-11 * magnitude[f + c])) {  // also NaN
+        *failed_at = f + c;
+        return Numeric::kZeroPivot;
       }
-      for (Int c = c0; c < c0 + w; ++c) {
-        double* bc = B + static_cast<size_t>(c) * m;
-        const Int from = w == 4 && c0 > 0 ? c0 : 0;  // columns before `from` are in already
-        for (Int j = from; j < c; ++j) coef[j] = B[static_cast<size_t>(j) * m + c] * D[f + j];
-        subtractColumns(bc + c, m - c, B + static_cast<size_t>(from) * m + c, m, coef.get() + from, c - from);
-        const double d = bc[c];
-        if (!(std::abs(d) > tiny + 1e-11 * g[c])) {  // also NaN
-          *failed_at = f + c;
-          return Numeric::kZeroPivot;
-        }
-        if (d < 0.0) ++*negative;
-        D[f + c] = d;
-        scaleColumn(bc + c + 1, g + c + 1, m - c - 1, 1.0 / d);
+      if (d < 0.0) ++*negative;
+      D[f + c] = d;
+      const double inv = 1.0 / d;
+      for (Int i = c + 1; i < m; ++i) {
+        const double y = bc[i], l = y * inv;
+        magnitude[R[i]] += std::abs(l * y);
+        bc[i] = l;
       }
     }
-    for (Int i = k; i < m; ++i) magnitude[R[i]] = g[i];
     if (mu == 0) continue;
     if (k <= 2) {  // one or two columns: their update goes straight into place
       const double* l0 = B + k;
@@ -837,8 +781,6 @@ Numeric numeric(const Int* blob, const double* vals, std::vector<double>* uv_out
           if (run_of_rows) {
             double* d = dst + rj[0];
             for (Int i = 0; i < len; ++i) d[i] -= c0 * a0[i] + c1 * a1[i];
-          } else if (k == 1) {
-            for (Int i = 0; i < len; ++i) dst[rj[i]] -= c0 * a0[i];
           } else {
             for (Int i = 0; i < len; ++i) dst[rj[i]] -= c0 * a0[i] + c1 * a1[i];
           }
@@ -872,17 +814,13 @@ Numeric numeric(const Int* blob, const double* vals, std::vector<double>* uv_out
         if (run_of_rows) {
           const Int p = rj[0];
           subtractProducts4(dst[0] + p, dst[1] + p, dst[2] + p, dst[3] + p, len, src, m, c4, k);
-        } else {  // gather the target rows, update them, put them back (no zero fill, no add)
-          for (Int q = 0; q < 4; ++q) {
-            double* cq = col + static_cast<size_t>(q) * len;
-            const double* dq = dst[q];
-            for (Int i = 0; i < len; ++i) cq[i] = dq[rj[i]];
-          }
+        } else {
+          std::fill(col, col + 4 * static_cast<size_t>(len), 0.0);
           subtractProducts4(col, col + len, col + 2 * len, col + 3 * len, len, src, m, c4, k);
           for (Int q = 0; q < 4; ++q) {
             const double* cq = col + static_cast<size_t>(q) * len;
             double* dq = dst[q];
-            for (Int i = q; i < len; ++i) dq[rj[i]] = cq[i];
+            for (Int i = q; i < len; ++i) dq[rj[i]] += cq[i];
           }
         }
       }
@@ -1043,12 +981,7 @@ void stride_kkt_ldl_factor(Int* N, Int* NZ, const Int* IRN, const Int* ICN, doub
   const bool fresh_order_requested = CNTL[0] > 1e-6;
   bool order_from_values = IKEEP[n] == kOrderFromValues && !fresh_order_requested;
   bool have_symbolic = order_from_values && blobValid(IW, *LIW, IKEEP, n, nz);
-  // Ipopt's values are in A, which the factor overwrites once numeric() has summed them into the
-  // unique entries (uv). A second attempt takes the values back from those sums (each unique
-  // entry's sum on its first triplet, zeros on its duplicates: the same sums, bit for bit), so
-  // the values are not copied on every factorization.
-  const double* vals = A;
-  std::vector<double> uv, rebuilt;
+  const std::vector<double> vals(A, A + nz);  // A is overwritten by the factor
   for (int attempt = 0; attempt < 2; ++attempt) {
     if (!have_symbolic) {
       std::vector<Int> perm, blob;
@@ -1057,7 +990,7 @@ void stride_kkt_ldl_factor(Int* N, Int* NZ, const Int* IRN, const Int* ICN, doub
         const Pattern P = buildPattern(n, nz, IRN, ICN);
         std::vector<Int> order(IKEEP, IKEEP + n);
         if (!order_from_values) {
-          std::vector<double> v = scatterValues(P, nz, vals);
+          std::vector<double> v = scatterValues(P, nz, vals.data());
           equilibrate(P, &v);
           order = valueOrder(P, v);
           order_from_values = true;
@@ -1086,23 +1019,12 @@ void stride_kkt_ldl_factor(Int* N, Int* NZ, const Int* IRN, const Int* ICN, doub
     }
     *MAXFRT = n + 2 * std::max<Int>(IW[kMaxFront], 1);  // ma27cd's real workspace: the permuted rhs + 2 fronts
     Int negative = 0, failed_at = -1;
-    if (numeric(IW, vals, &uv, A, A + n, A + 2 * n, &negative, &failed_at) == Numeric::kOk) {
+    if (numeric(IW, vals.data(), A, A + n, A + 2 * n, &negative, &failed_at) == Numeric::kOk) {
       INFO[14] = negative;
       INFO[1] = n;  // rank
       return;
     }
     if (attempt == 0) {
-      const Int* trip_uniq = IW + IW[kOffTripUniq];
-      std::vector<char> placed(uv.size(), 0);
-      rebuilt.assign(static_cast<size_t>(nz), 0.0);
-      for (Int t = 0; t < nz; ++t) {
-        const Int u = trip_uniq[t];
-        if (u >= 0 && !placed[u]) {
-          rebuilt[t] = uv[u];
-          placed[u] = 1;
-        }
-      }
-      vals = rebuilt.data();
       order_from_values = false;  // the pairs were chosen on older values: choose again
       have_symbolic = false;
       continue;

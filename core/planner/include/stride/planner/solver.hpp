@@ -36,9 +36,12 @@
 // Session 5 (callgrind, one later coldStartOptions() solve of trot_1.2s_flat, 24 iterations
 // throughout): 309.8 M -> 253.8 M instructions. Ipopt's task timers made ~7,400 getrusage calls
 // per solve, kernel time callgrind does not count: now bound to a vDSO clock (ipopt_solver.cpp),
-// 13-15 % less CPU time alone. The LDL^T factors diagonal blocks in four-column panels and merges
-// small sibling supernodes (7.82 -> 6.23 M instructions per factorization); fast_step_computation
-// in coldStartOptions() skips the step residuals (-4 %). Ipopt options that change the iterates
+// 13-15 % less CPU time alone. fast_step_computation in coldStartOptions() skips the step
+// residuals (-4 %). Not kept: four-column panels and merged small sibling supernodes in the
+// LDL^T (7.82 -> 6.23 M instructions per factorization; trot_1.2s_flat median 26.7 ms against
+// 35.1 without, same quiet machine): they change only rounding, and with them three lockstep SIL
+// tests fell (the 5.5-minute trot, the 150 N push, the walk down the 0.20 m step) that pass
+// without; other merge limits moved which ones fell (commits 0f95272-4cb8071). Ipopt options that change the iterates
 // (mu_init, mu_oracle, quality-function settings, adaptive_mu_globalization, bound pushes,
 // L-BFGS history, update type and initialization, nlp scaling, alpha_for_y, corrector types,
 // least-squares initializations; ~60 tried) gave no fewer than 24 iterations; nor did the naive

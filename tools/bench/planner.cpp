@@ -73,7 +73,7 @@ int runPlanner(int argc, char** argv) {
       else if (a == "--linear-solver") base_opt.linear_solver = next();
       else if (a == "--param") {
         const auto p = kv(next());
-        tools::setPlannerParam(params, p.first, std::stod(p.second));
+        planner::setParam(params, p.first, std::stod(p.second));
       } else if (a == "--ipopt") user_ipopt.push_back(kv(next()));
       else throw std::invalid_argument("unknown option " + a);
     }

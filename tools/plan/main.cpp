@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
         const std::string kv = next();
         const auto eq = kv.find('=');
         if (eq == std::string::npos) return usage("--param needs name=value");
-        tools::setPlannerParam(params, kv.substr(0, eq), std::stod(kv.substr(eq + 1)));
+        planner::setParam(params, kv.substr(0, eq), std::stod(kv.substr(eq + 1)));
       }
       else if (a == "--report-rows") report_rows = true;
       else if (a == "--linear-solver") linear_solver = next();

@@ -170,6 +170,3 @@ TaskFile loadTaskFile(const std::string& path, const planner::PlannerModel& mode
 
 }  // namespace stride::tools
 
-namespace stride::tools {
-void setPlannerParam(planner::PlannerParams& p, const std::string& name, double v) { planner::setParam(p, name, v); }
-}  // namespace stride::tools

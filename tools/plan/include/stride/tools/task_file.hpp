@@ -30,8 +30,3 @@ TaskFile loadTaskFile(const std::string& path, const planner::PlannerModel& mode
 TaskFile parseTask(const std::string& text, const planner::PlannerModel& model, const std::string& source = "<string>");
 
 }  // namespace stride::tools
-
-namespace stride::tools {
-// Sets one PlannerParams field by name (e.g. "dt_dynamics"); throws naming an unknown field.
-void setPlannerParam(planner::PlannerParams& params, const std::string& name, double value);
-}  // namespace stride::tools

@@ -550,9 +550,12 @@ int main(int argc, char** argv) {
         goal_reached_at = sim.simTime();
     };
     // Depth of tick n goes out before state n: a runtime that fuses on state time has it in time.
+    // Lockstep: tick 0's depth waits for the handshake, so a runtime still starting up when the
+    // first state goes out does not miss it in some runs and fuse it in others.
+    bool depth_after_handshake = args.mode == "lockstep";
     auto publishState = [&]() {
       trackGoal();
-      if (depth) depth->publishIfDue();
+      if (depth && !depth_after_handshake) depth->publishIfDue();
       // Fault injection: a dropped state is not published (state 0 always is: the handshake).
       current_dropped = faults.state_drop > 0.0 && sim.seq() > 0 && drop_rng.uniform01() < faults.state_drop;
       if (current_dropped) {
@@ -611,6 +614,10 @@ int main(int argc, char** argv) {
         }
         tripped = !inbox.accepted_now;
         if (sim.dampingHeld()) ++damping_ticks;
+        if (first && depth_after_handshake) {
+          depth_after_handshake = false;
+          if (depth) depth->publishIfDue();  // still tick 0: before state 1, as for every later tick
+        }
         first = false;
         sim.tick();
         publishState();

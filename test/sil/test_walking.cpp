@@ -101,3 +101,24 @@ TEST(Walking, LockstepTrotIsDeterministic) {
   EXPECT_EQ(a.report["command_digest"], b.report["command_digest"]);
   EXPECT_EQ(a.report["replans"], b.report["replans"]);
 }
+
+// Perceiving (depth on, the 6 Hz map), lockstep runs repeat too. They did not: the simulator sent
+// tick 0's depth frame before the onboard had answered the first state, so it was fused in some
+// runs and missed in others (21 or 22 of 22 frames by 1.75 s), and the terrain-offset run's seed 3
+// fell at 3.10 s or 3.35 s or 3.40 s, or reached, by the machine's load. Now tick 0's frame goes
+// out after the handshake, and the MPC plans on the map of the newest perception release at or
+// before its cycle, not on one the perception thread made while the MPC was late.
+TEST(Walking, PerceivingLockstepTrotIsDeterministic) {
+  const std::string args = "--scenario " + scenario("faults_trot_terrain_offset.yaml") + " --seed 3 --duration 2.4";
+  const SilRun a = sil(args), b = sil(args);
+  ASSERT_EQ(a.rc, 0) << a.out;
+  ASSERT_EQ(b.rc, 0) << b.out;
+  for (const SilRun* r : {&a, &b}) {
+    EXPECT_EQ(r->report["onboard"].value("perception", ""), "on");
+    EXPECT_GT(r->report.value("replans", 0), 5) << "the run must have walked";
+    EXPECT_EQ(r->report["onboard"].value("depth_frames_fused", -1), r->report["sim"].value("depth_frames", -2))
+        << "every frame the simulator sent was fused";
+  }
+  EXPECT_EQ(a.report["trajectory_digest"], b.report["trajectory_digest"]);
+  EXPECT_EQ(a.report["command_digest"], b.report["command_digest"]);
+}

@@ -23,7 +23,7 @@ TEST(ContactLogic, LateFootContinuesDownUntilContact) {
   WbcGains g;
   ContactLogic cl(g);
   ContactFlags measured{false, true, true, true};
-  FootArray feet{};
+  FootArray feet = zeroFeet();
   // Swing, descending at 0.3 m/s.
   WbcReference r = swingRef(0.05, -0.3);
   cl.update(0.0, measured, feet, &r);
@@ -65,7 +65,7 @@ TEST(ContactLogic, SlowTouchdownUsesTheMinimumSpeed) {
   WbcGains g;
   ContactLogic cl(g);
   ContactFlags measured{false, true, true, true};
-  FootArray feet{};
+  FootArray feet = zeroFeet();
   WbcReference r = swingRef(0.04, 0.0);
   cl.update(0.0, measured, feet, &r);
   WbcReference td = swingRef(0.03, 0.0);
@@ -78,7 +78,7 @@ TEST(ContactLogic, StanceFootKeepsStanceWhenItsSensorFlickers) {
   WbcGains g;
   ContactLogic cl(g);
   ContactFlags all{true, true, true, true};
-  FootArray feet{};
+  FootArray feet = zeroFeet();
   WbcReference r = swingRef(0.03, 0.0);
   r.contact[0] = true;
   cl.update(0.0, all, feet, &r);

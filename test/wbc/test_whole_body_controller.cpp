@@ -145,3 +145,36 @@ TEST(WholeBodyController, RandomStatesStayConsistentAcrossContactChanges) {
     else EXPECT_EQ(wbc->qp().setups(), 1);
   }
 }
+
+// A hip pushed past its URDF range or a knee flailing (a kick, a fall) keeps its joint targets
+// inside the range and the speed bound: the robot side rejects targets beyond them (stride_sim:
+// 0.1 rad outside the range, 100 rad/s), which in a lockstep run stalled the loop for the sim's
+// 10 s timeout per command and damped the robot.
+TEST(WholeBodyController, JointTargetsStayInsideTheJointRange) {
+  auto wbc = makeWbc();
+  WbcState s = nominalState();
+  const_cast<ControllerModel&>(wbc->model()).update(s);
+  const WbcReference r = holdReference(s, wbc->model());
+  const WbcOutput& nominal = wbc->tick(s, r);
+  EXPECT_FALSE(nominal.joint_target_clamped);
+  EXPECT_EQ(wbc->jointTargetClamps(), 0);
+
+  const auto lower = description().lowerLimits(), upper = description().upperLimits();
+  s.q[0] = upper[0] + 0.15;  // LF HAA abducted 0.15 rad past its limit, still moving out
+  s.qd[0] = 2.0;
+  s.q[3] = lower[3] - 0.12;  // LH HAA past its lower limit
+  s.qd[5] = -3.0 * wbc->gains().max_joint_speed_target;  // LH KFE flailing
+  const WbcOutput& out = wbc->tick(s, r);
+  EXPECT_TRUE(out.joint_target_clamped);
+  EXPECT_EQ(wbc->jointTargetClamps(), 1);
+  for (int j = 0; j < kNumJoints; ++j) {
+    EXPECT_GE(out.q_des[j], lower[j]) << "joint " << j;
+    EXPECT_LE(out.q_des[j], upper[j]) << "joint " << j;
+  }
+  EXPECT_DOUBLE_EQ(out.q_des[0], upper[0]);
+  EXPECT_DOUBLE_EQ(out.q_des[3], lower[3]);
+  EXPECT_DOUBLE_EQ(out.qd_des[5], -wbc->gains().max_joint_speed_target);
+  EXPECT_LE(out.qd_des.cwiseAbs().maxCoeff(), wbc->gains().max_joint_speed_target);
+  // Joints inside their range keep the one-tick prediction.
+  EXPECT_NEAR(out.q_des[1], s.q[1] + 0.0025 * s.qd[1], 1e-3);
+}

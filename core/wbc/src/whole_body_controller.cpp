@@ -32,6 +32,10 @@ WholeBodyController::WholeBodyController(const robot::RobotDescription& descript
     const double lim = urdf_limits[j] > 0.0 ? std::min(urdf_limits[j], gains_.torque_limit) : gains_.torque_limit;
     torque_limit_[j] = lim;
   }
+  q_lower_ = description.lowerLimits();
+  q_upper_ = description.upperLimits();
+  if (!(gains_.max_joint_speed_target > 0.0)) throw ControllerModelError("whole-body controller: max_joint_speed_target must be > 0");
+  qd_limit_.setConstant(gains_.max_joint_speed_target);
   if (!(gains_.knee_guard_start_rad > gains_.knee_guard_full_rad && gains_.knee_guard_full_rad >= 0.0))
     throw ControllerModelError("whole-body controller: knee guard needs start > full >= 0 rad");
   for (int leg = 0; leg < kNumLegs; ++leg) {
@@ -221,8 +225,14 @@ const WbcOutput& WholeBodyController::extractOutput() {
     out_.tau = have_good_tau_ ? last_good_tau_ : JointVector::Zero();
   }
   const auto qdd_j = out_.qdd.tail<kNumJoints>();
-  out_.q_des = state_.q + dt_ * state_.qd + 0.5 * dt_ * dt_ * qdd_j;
-  out_.qd_des = state_.qd + dt_ * qdd_j;
+  // A joint pushed past its range or speed (a fall, a kick) must not take its targets along: the
+  // robot side rejects such a command, and lockstep then waits out its timeout and damps.
+  const JointVector q_next = state_.q + dt_ * state_.qd + 0.5 * dt_ * dt_ * qdd_j;
+  const JointVector qd_next = state_.qd + dt_ * qdd_j;
+  out_.q_des = q_next.cwiseMax(q_lower_).cwiseMin(q_upper_);
+  out_.qd_des = qd_next.cwiseMax(-qd_limit_).cwiseMin(qd_limit_);
+  out_.joint_target_clamped = (out_.q_des.array() != q_next.array()).any() || (out_.qd_des.array() != qd_next.array()).any();
+  if (out_.joint_target_clamped) ++joint_target_clamps_;
   out_.kp.setConstant(gains_.joint_kp);
   out_.kd.setConstant(gains_.joint_kd);
   return out_;

@@ -165,6 +165,7 @@ std::string runOnboard(const OnboardConfig& config) {
   j["watchdog_trips"] = st.watchdog_trips;
   j["failed_solves"] = st.failed_solves;
   j["knee_guard_ticks"] = st.knee_guard_ticks;
+  j["joint_target_clamps"] = st.joint_target_clamps;
   j["fallbacks"] = st.fallbacks;
   j["regain_events"] = st.regain_events;
   const char* const kCompensation[] = {"off", "auto", "fixed"};  // WbcLoopOptions::DelayCompensation order

@@ -244,6 +244,7 @@ void WbcLoop::run() {
   stats_.failed_solves = wbc_->failedSolves();
   stats_.fallbacks = wbc_->fallbacks();
   stats_.knee_guard_ticks = wbc_->kneeGuardTicks();
+  stats_.joint_target_clamps = wbc_->jointTargetClamps();
   stats_.regain_events = wbc_->contacts().regainEvents();
   stats_.estimator_lag_ticks = delay_estimator_.bestLag();
   for (const auto& js : joint_speed_) {

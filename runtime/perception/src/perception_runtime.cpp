@@ -161,8 +161,9 @@ void PerceptionRuntime::release(double t) {
   auto terrain = std::make_shared<const elevation::HeightMapTerrain>(snap);
   {
     std::lock_guard<std::mutex> lock(snap_mutex_);
-    snapshot_ = snap;
-    terrain_ = terrain;
+    published_.push_back({t, snap, terrain});
+    // In lockstep the perception thread can run at most a release or two ahead of the MPC.
+    while (published_.size() > 4) published_.pop_front();
   }
   const auto w3 = std::chrono::steady_clock::now();
   ++updates_;
@@ -177,13 +178,21 @@ void PerceptionRuntime::release(double t) {
 
 std::shared_ptr<const elevation::HeightMapTerrain> PerceptionRuntime::terrainForPlanner(double t) {
   std::lock_guard<std::mutex> lock(snap_mutex_);
-  if (terrain_) map_age_ms_.push_back(1000.0 * (t - snapshot_->map_time));
-  return terrain_;
+  const Published* use = nullptr;
+  for (auto it = published_.rbegin(); it != published_.rend(); ++it) {
+    if (!config_.lockstep || it->t <= t + 1e-9) {
+      use = &*it;
+      break;
+    }
+  }
+  if (!use) return nullptr;
+  map_age_ms_.push_back(1000.0 * (t - use->snapshot->map_time));
+  return use->terrain;
 }
 
 std::shared_ptr<const elevation::TerrainSnapshot> PerceptionRuntime::newestSnapshot() const {
   std::lock_guard<std::mutex> lock(snap_mutex_);
-  return snapshot_;
+  return published_.empty() ? nullptr : published_.back().snapshot;
 }
 
 MapAccuracy mapAccuracy(const elevation::TerrainSnapshot& s, const PerceptionRuntime::TruthFn& truth, double edge_step_m) {

@@ -63,7 +63,7 @@ bool unevenUnder(const FlightSwing& swing, const terrain::Terrain& terrain, doub
 struct Measurement {
   double t = 0.0;
   planner::BaseState com;
-  std::array<Vec3, kNumFeet> foot{};
+  std::array<Vec3, kNumFeet> foot = wbc::zeroFeet();  // (FootArray{} would leave them uninitialized)
   std::array<bool, kNumFeet> contact{};
 };
 Measurement measure(const wbc::WbcState& state, const robot::RobotDescription& robot, const planner::PlannerModel& model);

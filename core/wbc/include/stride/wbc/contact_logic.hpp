@@ -31,10 +31,10 @@ class ContactLogic {
   WbcGains gains_;
   std::array<FootMode, kNumLegs> mode_{};
   std::array<bool, kNumLegs> initialized_{};
-  std::array<Vec3, kNumLegs> regain_start_pos_{};
+  FootArray regain_start_pos_ = zeroFeet();
   std::array<double, kNumLegs> regain_start_time_{};
   std::array<double, kNumLegs> regain_speed_{};
-  std::array<Vec3, kNumLegs> last_swing_vel_{};
+  FootArray last_swing_vel_ = zeroFeet();
   std::array<int, kNumLegs> no_contact_ticks_{};
   int regain_events_ = 0;
 };

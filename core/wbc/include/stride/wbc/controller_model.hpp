@@ -72,7 +72,7 @@ class ControllerModel {
   std::array<int, kNumDofs> stride_to_mj_dof_{};
   MassMatrix mass_ = MassMatrix::Zero();
   DofVector bias_ = DofVector::Zero();
-  FootArray foot_pos_{}, foot_vel_{}, foot_jdqd_{};
+  FootArray foot_pos_ = zeroFeet(), foot_vel_ = zeroFeet(), foot_jdqd_ = zeroFeet();
   std::array<FootJacobian, kNumLegs> foot_jac_{};
 };
 

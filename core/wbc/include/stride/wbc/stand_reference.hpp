@@ -57,7 +57,7 @@ class StandReference {
   Vec3 target_pos_ = Vec3::Zero();
   Eigen::Quaterniond target_quat_ = Eigen::Quaterniond::Identity();
   double yaw0_ = 0.0;
-  FootArray feet_{};
+  FootArray feet_ = zeroFeet();
 };
 
 }  // namespace stride::wbc

@@ -26,6 +26,12 @@ using Mat3 = Eigen::Matrix3d;
 using JointVector = robot::JointVector;
 using DofVector = Eigen::Matrix<double, kNumDofs, 1>;
 using FootArray = std::array<Vec3, kNumLegs>;
+// FootArray{} leaves its vectors uninitialized (Eigen's default constructor): use this.
+inline FootArray zeroFeet() {
+  FootArray a;
+  for (Vec3& v : a) v.setZero();
+  return a;
+}
 using ContactFlags = std::array<bool, kNumLegs>;
 
 // The measured state the controller acts on (from the HAL's sensor frame).
@@ -49,12 +55,12 @@ struct WbcReference {
   Eigen::Quaterniond base_quat = Eigen::Quaterniond::Identity();
   Vec3 base_ang_vel = Vec3::Zero();   // world frame
   Vec3 base_ang_acc = Vec3::Zero();   // world frame
-  FootArray foot_pos{};               // foot sphere centres
-  FootArray foot_vel{};
-  FootArray foot_acc{};
+  FootArray foot_pos = zeroFeet();               // foot sphere centres
+  FootArray foot_vel = zeroFeet();
+  FootArray foot_acc = zeroFeet();
   ContactFlags contact{};             // planned stance
-  FootArray foot_force{};             // planned contact force on the robot, N
-  FootArray contact_normal{};         // terrain normal under each foot (unit); zero = +z
+  FootArray foot_force = zeroFeet();             // planned contact force on the robot, N
+  FootArray contact_normal = zeroFeet();         // terrain normal under each foot (unit); zero = +z
   // Planned touchdown vertical speed (m/s, >= 0) a late foot keeps moving down with (Sec. III-F).
   std::array<double, kNumLegs> touchdown_speed{};
 };
@@ -72,6 +78,10 @@ struct WbcGains {
   double min_normal_force = 2.0;     // N, in stance
   double max_normal_force = 1000.0;  // N
   double torque_limit = 80.0;        // N m (also taken from the URDF, the smaller wins)
+  // rad/s, |qd_des| is held below it. Not the URDF's 7.5 rad/s: the simulated trot's swings
+  // command more (577 ticks of a 3 m trot); a flailing leg's target stays under stride_sim's
+  // 100 rad/s rejection.
+  double max_joint_speed_target = 50.0;
   double regain_min_speed = 0.15;    // m/s, contact regain descent when the plan gives none
   double regain_max_depth = 0.20;    // m below the planned touchdown before a late foot stops
   int stance_loss_ticks = 8;         // a stance foot without contact this many ticks becomes a late foot
@@ -102,10 +112,11 @@ struct WbcOutput {
   JointVector kp = JointVector::Zero();
   JointVector kd = JointVector::Zero();
   DofVector qdd = DofVector::Zero();
-  FootArray force{};                         // contact forces chosen, world
+  FootArray force = zeroFeet();                         // contact forces chosen, world
   ContactFlags stance{};                     // feet the QP treated as stance
   bool solved = false;                       // QP converged this tick
   bool fallback = false;                     // previous torques reused
+  bool joint_target_clamped = false;         // q_des / qd_des held inside the joint range / speed this tick
   int iterations = 0;
   double primal_residual = 0.0;
 };

@@ -50,6 +50,7 @@ class WholeBodyController {
   long failedSolves() const { return failed_solves_; }
   long fallbacks() const { return fallbacks_; }
   long kneeGuardTicks() const { return knee_guard_ticks_; }  // ticks with a knee inside the guard
+  long jointTargetClamps() const { return joint_target_clamps_; }  // ticks with a target held in the joint range or speed
   void reset();
 
  private:
@@ -57,6 +58,7 @@ class WholeBodyController {
   WbcGains gains_;
   double dt_;
   JointVector torque_limit_;
+  JointVector q_lower_, q_upper_, qd_limit_;  // the URDF's joint range, gains' speed bound: targets stay inside
   std::array<double, kNumLegs> knee_side_{};  // sign of each knee's nominal angle
   ContactLogic contacts_;
   TaskQp qp_;
@@ -70,6 +72,7 @@ class WholeBodyController {
   long failed_solves_ = 0;
   long fallbacks_ = 0;
   long knee_guard_ticks_ = 0;
+  long joint_target_clamps_ = 0;
 };
 
 }  // namespace stride::wbc

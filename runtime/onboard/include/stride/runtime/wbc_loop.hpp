@@ -90,6 +90,7 @@ struct WbcLoopStats {
   std::int64_t watchdog_trips = 0;    // real time: entered damping for lack of frames
   std::int64_t failed_solves = 0, fallbacks = 0, regain_events = 0;
   std::int64_t knee_guard_ticks = 0;  // ticks with a knee near straight (the WBC's knee guard active)
+  std::int64_t joint_target_clamps = 0;  // ticks with a joint target held inside the URDF range or speed
   std::vector<double> exec_ms;        // per tick (reserved up front)
   std::vector<int> qp_iterations;
   double first_time_s = -1, last_time_s = 0;
@@ -155,7 +156,7 @@ class WbcLoop {
   std::vector<Join> joins_;
   bool in_watchdog_ = false;
   bool feet_valid_ = false;
-  wbc::FootArray feet_{};
+  wbc::FootArray feet_ = wbc::zeroFeet();
   std::vector<std::pair<double, double>> joint_speed_;  // (t, max |qd|) per tick, reserved
   Nanos start_mono_ = 0;
   Nanos rt_wake_ = 0;           // real time: runtime time the thread woke for this release

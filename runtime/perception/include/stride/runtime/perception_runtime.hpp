@@ -76,8 +76,9 @@ class PerceptionRuntime {
   // The PeriodicTask body at runtime time t (s).
   void release(double t);
 
-  // The MPC side: the newest snapshot's terrain (nullptr before the first release); records the
-  // map's age at time t of use.
+  // The MPC side: the terrain of the newest snapshot (lockstep: of the newest release at or
+  // before t, so a release the perception thread ran ahead of the MPC does not depend on thread
+  // timing); nullptr before the first release. Records the map's age at time t of use.
   std::shared_ptr<const elevation::HeightMapTerrain> terrainForPlanner(double t);
   std::shared_ptr<const elevation::TerrainSnapshot> newestSnapshot() const;
 
@@ -133,8 +134,12 @@ class PerceptionRuntime {
 
   // Hand-over to the MPC.
   mutable std::mutex snap_mutex_;
-  std::shared_ptr<const elevation::TerrainSnapshot> snapshot_;
-  std::shared_ptr<const elevation::HeightMapTerrain> terrain_;
+  struct Published {
+    double t = -1e300;  // release time
+    std::shared_ptr<const elevation::TerrainSnapshot> snapshot;
+    std::shared_ptr<const elevation::HeightMapTerrain> terrain;
+  };
+  std::deque<Published> published_;  // the last few releases, oldest first
   std::vector<double> map_age_ms_;  // at each MPC use (MPC thread, under snap_mutex_)
 };
 

@@ -9,7 +9,7 @@
 #
 #   tools/audit/realtime_trot.sh [--hog] [--duration S] [--out DIR] [--build DIR] [--scenario FILE] [--no-pin-mpc]
 #                                [--onboard-args "ARGS"]   (e.g. "--solver-csv /tmp/s.csv") [--shield]
-# (--shield: for the run, every other task on the machine and every movable IRQ is moved off the
+# (--shield: for the run, every other task on the machine and every movable IRQ and the unbound workqueues are moved off the
 # WBC's CPU, and put back afterwards, like isolcpus on a robot's computer. The kernel here is
 # PREEMPT_NONE: another task in a system call or page fault on the WBC's CPU delays its wake-up
 # until it leaves the kernel, milliseconds at worst.)
@@ -53,6 +53,7 @@ unshield() {
   [ -n "$shield_saved" ] || return 0
   while read -r kind id list; do
     if [ "$kind" = task ]; then taskset -pc "$list" "$id" > /dev/null 2>&1 || true
+    elif [ "$kind" = workqueue ]; then echo "$list" > "$id" 2> /dev/null || true
     else echo "$list" > "/proc/irq/$id/smp_affinity_list" 2> /dev/null || true; fi
   done < "$shield_saved"
   rm -f "$shield_saved"
@@ -74,7 +75,14 @@ if [ "$shield" = 1 ]; then
     list="$(cat "$f" 2> /dev/null)" || continue
     if echo "$other_cpu" > "$f" 2> /dev/null; then echo "irq $irq $list" >> "$shield_saved"; irqs=$((irqs + 1)); fi
   done
-  echo "realtime_trot.sh: shield: $moved tasks and $irqs IRQs moved off cpu $wbc_cpu for the run" >&2
+  # Unbound kworkers (log writeback among them) follow the workqueue mask, not taskset.
+  wq=0
+  for f in /sys/devices/virtual/workqueue/cpumask /sys/devices/virtual/workqueue/writeback/cpumask; do
+    [ -w "$f" ] || continue
+    mask="$(cat "$f" 2> /dev/null)" || continue
+    if printf '%x' $((1 << other_cpu)) > "$f" 2> /dev/null; then echo "workqueue $f $mask" >> "$shield_saved"; wq=$((wq + 1)); fi
+  done
+  echo "realtime_trot.sh: shield: $moved tasks, $irqs IRQs and $wq workqueue masks moved off cpu $wbc_cpu for the run" >&2
 fi
 
 unshare -n bash -c '

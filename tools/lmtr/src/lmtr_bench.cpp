@@ -27,6 +27,7 @@ struct BenchOptions {
   std::string model;
   lmtr::TaskKind kind = lmtr::TaskKind::kFlat;
   int tasks = 8;
+  int first_task = 0;  // tasks first_task .. first_task + tasks - 1 of the seed (to look at a few)
   int cycles = 3;
   int max_iterations = 40;
   std::uint64_t seed = 1000;      // held out: training data uses other seeds
@@ -48,7 +49,7 @@ struct BenchOptions {
 };
 
 const char* kUsage =
-    "usage: stride_bench lmtr --model FILE [--kind flat|terrain] [--tasks N] [--cycles N] [--max-iter N]\n"
+    "usage: stride_bench lmtr --model FILE [--kind flat|terrain] [--tasks N] [--first-task I] [--cycles N] [--max-iter N]\n"
     "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
     "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose]\n"
@@ -240,6 +241,7 @@ BenchOptions parse(const std::vector<std::string>& args) {
     if (a == "--model") o.model = v;
     else if (a == "--kind") o.kind = lmtr::parseTaskKind(v);
     else if (a == "--tasks") o.tasks = std::stoi(v);
+    else if (a == "--first-task") o.first_task = std::stoi(v);
     else if (a == "--cycles") o.cycles = std::stoi(v);
     else if (a == "--max-iter") o.max_iterations = std::stoi(v);
     else if (a == "--seed") o.seed = std::stoull(v);
@@ -261,6 +263,7 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else throw std::invalid_argument("unknown option '" + a + "'");
   }
   if (o.model.empty()) throw std::invalid_argument("--model FILE is required");
+  if (o.first_task < 0) throw std::invalid_argument("--first-task must be >= 0");
   if (o.tasks < 1 || o.cycles < 1 || o.max_iterations < 1 || o.decoder_runs < 1)
     throw std::invalid_argument("--tasks, --cycles, --max-iter and --decoder-runs must be >= 1");
   return o;
@@ -341,7 +344,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
     int cycles_run = 0, prepare_failures = 0;
     std::vector<double> init_ms;
     int expert_segments = 0, expert_tasks_short = 0;
-    for (int t = 0; t < o.tasks; ++t) {
+    for (int t = o.first_task; t < o.first_task + o.tasks; ++t) {
       const ShTask sh = sampleShTask(eo, t);
       std::vector<ExpertSegment> experts;
       if (o.chain == "expert") {
@@ -385,6 +388,39 @@ int runLmtrBench(const std::vector<std::string>& args) {
                        lmtr_init->lookupResult().nearest, lmtr_init->lookupResult().nearest_distance,
                        groupViolations(*problem, x_lmtr).c_str(), groupViolations(*problem, x_heur).c_str(),
                        groupViolations(*problem, x_naive).c_str());
+          std::fprintf(stderr, "  lmtr worst: %s\n", problem->describeWorstViolation(x_lmtr.data()).c_str());
+        }
+        if (o.diagnose) {
+          // What the first iterations spend on: each group's violation at the iterate after k
+          // iterations (Ipopt's own iterate, not the best one).
+          planner::SolverOptions short_so = so;
+          short_so.return_best_iterate = false;
+          for (const auto& [name, x0] : {std::pair<const char*, const std::vector<double>*>{"lmtr", &x_lmtr},
+                                         {"heuristic", &x_heur}})
+          {
+            std::vector<double> before = *x0;
+            for (int its : {1, 2, 4, 8, 16}) {
+              short_so.max_iterations = its;
+              const auto r = planner::solve(*problem, *x0, short_so);
+              const std::vector<double>& now = r.solution.variables();
+              // The variables that moved most since the previous report (relative to 1 + |value|).
+              std::vector<std::pair<double, int>> moved;
+              for (std::size_t j = 0; j < now.size(); ++j)
+                moved.push_back({std::abs(now[j] - before[j]) / (1.0 + std::abs(before[j])), static_cast<int>(j)});
+              std::partial_sort(moved.begin(), moved.begin() + 4, moved.end(), std::greater<>());
+              std::string top;
+              for (int m = 0; m < 4; ++m) {
+                const auto j = static_cast<std::size_t>(moved[static_cast<std::size_t>(m)].second);
+                char buf[96];
+                std::snprintf(buf, sizeof buf, " %s %.3g->%.3g", problem->layout()->variableName(static_cast<int>(j)).c_str(),
+                              before[j], now[j]);
+                top += buf;
+              }
+              std::fprintf(stderr, "  %s after %d it: cost %.4g%s\n    moved most:%s\n", name, its,
+                           problem->cost(now.data()), groupViolations(*problem, now).c_str(), top.c_str());
+              before = now;
+            }
+          }
         }
         const planner::SolveResult r_lmtr = planner::solve(*problem, x_lmtr, so);
         heur.add(planner::solve(*problem, x_heur, so), o.acceptable_inf_pr);
@@ -409,6 +445,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
               {"runs", cycles_run},
               {"kind", lmtr::taskKindName(o.kind)},
               {"tasks", o.tasks},
+              {"first_task", o.first_task},
               {"cycles_per_task", o.cycles},
               {"seed", o.seed},
               {"max_iterations", o.max_iterations},
@@ -438,7 +475,8 @@ int runLmtrBench(const std::vector<std::string>& args) {
                           {"hessian", o.exact_hessian ? "exact" : "limited-memory"},
                           {"warm_start_mu", o.warm_start_mu > 0.0 ? json(o.warm_start_mu) : json(nullptr)},
                           {"lmtr_guess_c2", o.guess.make_base_c2},
-                          {"lmtr_guess_force_fit", o.guess.fit_forces}};
+                          {"lmtr_guess_force_fit", o.guess.fit_forces},
+                          {"lmtr_guess_force_ridge", o.guess.force_ridge}};
     // Paired per-run ratio of iterations to acceptable infeasibility (runs where both got there).
     std::vector<double> ratio;
     for (std::size_t i = 0; i < lm.to_acceptable.size(); ++i)

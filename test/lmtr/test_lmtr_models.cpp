@@ -52,3 +52,28 @@ TEST(LmtrShippedModels, AFlatModelIsRefusedForTerrainTasks) {
                                                lmtr::TaskKind::kTerrain),
                lmtr::ModelError);
 }
+
+// prepareWithZ (the bench's --oracle-z): the looked-up z gives prepare()'s segment; another
+// pair's z decodes another one; a z of the wrong size or with NaN is refused.
+TEST(LmtrShippedModels, PrepareWithZDecodesTheGivenLatent) {
+  auto init = lmtr::LmtrInitializer::fromFile(std::string(STRIDE_SOURCE_DIR) + "/models/lmtr_flat_v1.lmtr",
+                                              lmtr::TaskKind::kFlat);
+  const planner::PlannerModel pm =
+      planner::makePlannerModel(robot::RobotDescription::fromUrdfFile(robot::RobotDescription::defaultUrdfPath()));
+  planner::Task task = planner::standingTask(pm, std::make_shared<terrain::FlatTerrain>(0.0), 0.0, 0.1, 0.2);
+  task.horizon = 1.2;
+  const lmtr::InitializerInput in{task, lmtr::Pose2{0.6, 0.0, 0.0}, {}};
+  const planner::Task looked_up = init->prepare(in);
+  const Eigen::VectorXd z = init->z(), tau = init->tau();
+  const planner::Task same = init->prepareWithZ(in, z);
+  EXPECT_LT((init->tau() - tau).norm(), 1e-12);
+  EXPECT_DOUBLE_EQ(same.goal.x, looked_up.goal.x);
+  const int other = init->lookupResult().nearest == 0 ? 1 : 0;
+  init->prepareWithZ(in, init->model().pairs_z.row(other).transpose());
+  EXPECT_GT((init->tau() - tau).norm(), 1e-6);
+  EXPECT_LT((init->z() - init->model().pairs_z.row(other).transpose()).norm(), 1e-15);
+  EXPECT_THROW(init->prepareWithZ(in, Eigen::VectorXd::Zero(z.size() + 1)), std::invalid_argument);
+  Eigen::VectorXd bad = z;
+  bad[0] = std::nan("");
+  EXPECT_THROW(init->prepareWithZ(in, bad), std::invalid_argument);
+}

@@ -54,6 +54,18 @@ planner::Task LmtrInitializer::prepare(const InitializerInput& input) {
   return task;
 }
 
+planner::Task LmtrInitializer::prepareWithZ(const InitializerInput& input, const Eigen::Ref<const Eigen::VectorXd>& z) {
+  if (z.size() != model_->z_dim || !z.allFinite())
+    throw std::invalid_argument("LmtrInitializer::prepareWithZ: z of size " + std::to_string(z.size()) + " (the model's is " +
+                                std::to_string(model_->z_dim) + ") or with NaN/inf");
+  planner::Task task = prepare(input);
+  z_ = z;
+  decoder_.decode(z_, x_, tau_);
+  task.goal = segmentGoal(tau_, frame_);
+  task.gait = segmentGait(tau_, input.task, input.task.gait);
+  return task;
+}
+
 void projectOntoInitialState(const planner::TrajectoryProblem& problem, std::vector<double>* guess) {
   const planner::ProblemLayout& L = *problem.layout();
   if (static_cast<int>(guess->size()) != L.num_variables)

@@ -27,7 +27,10 @@ struct BenchOptions {
   std::string model;
   lmtr::TaskKind kind = lmtr::TaskKind::kFlat;
   int tasks = 8;
-  int first_task = 0;  // tasks first_task .. first_task + tasks - 1 of the seed (to look at a few)
+  int first_task = 0;
+  // Diagnosis, not LMTR: z is the expert pair's z whose decoded tau is nearest to the expert's own
+  // tau of the cycle (the best any look-up over the pairs could choose), an upper bound for z selection.
+  bool oracle_z = false;  // tasks first_task .. first_task + tasks - 1 of the seed (to look at a few)
   int cycles = 3;
   int max_iterations = 40;
   std::uint64_t seed = 1000;      // held out: training data uses other seeds
@@ -52,7 +55,7 @@ const char* kUsage =
     "usage: stride_bench lmtr --model FILE [--kind flat|terrain] [--tasks N] [--first-task I] [--cycles N] [--max-iter N]\n"
     "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
-    "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose]\n"
+    "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose] [--oracle-z]\n"
     "                         [--exact-hessian] [--warm-start-mu MU] [--chain expert|lmtr]";
 
 double threadCpuMs() {
@@ -224,6 +227,10 @@ BenchOptions parse(const std::vector<std::string>& args) {
       o.exact_hessian = true;
       continue;
     }
+    if (a == "--oracle-z") {
+      o.oracle_z = true;
+      continue;
+    }
     if (a == "--diagnose") {
       o.diagnose = true;
       continue;
@@ -344,6 +351,8 @@ int runLmtrBench(const std::vector<std::string>& args) {
     int cycles_run = 0, prepare_failures = 0;
     std::vector<double> init_ms;
     int expert_segments = 0, expert_tasks_short = 0;
+    std::unique_ptr<lmtr::LmtrDecoder> oracle_decoder;
+    std::vector<double> oracle_distance, lookup_distance;
     for (int t = o.first_task; t < o.first_task + o.tasks; ++t) {
       const ShTask sh = sampleShTask(eo, t);
       std::vector<ExpertSegment> experts;
@@ -364,6 +373,32 @@ int runLmtrBench(const std::vector<std::string>& args) {
         try {
           const auto t0 = std::chrono::steady_clock::now();
           task = lmtr_init->prepare({seg.task, seg.gamma, seg.features});
+          if (o.oracle_z || o.diagnose) {
+            // Distance (normalized by tau_std) from the decoded tau to the expert's tau of this cycle,
+            // with the looked-up z and with the best pair's z.
+            const lmtr::LmtrModel& m = lmtr_init->model();
+            Eigen::VectorXd expert_tau(m.tau_dim), tau(m.tau_dim);
+            lmtr::encodeSegment(seg.result.solution, lmtr_init->frame(), expert_tau);
+            const auto dist = [&](const Eigen::VectorXd& decoded) { return (decoded - expert_tau).cwiseQuotient(m.tau_std).norm(); };
+            const double looked_up = dist(lmtr_init->tau());
+            if (!oracle_decoder) oracle_decoder = std::make_unique<lmtr::LmtrDecoder>(std::make_shared<const lmtr::LmtrModel>(m));
+            int best = -1;
+            double best_d = std::numeric_limits<double>::infinity();
+            for (int p = 0; p < m.numPairs(); ++p) {
+              oracle_decoder->decode(m.pairs_z.row(p).transpose(), lmtr_init->x(), tau);
+              const double d = dist(tau);
+              if (d < best_d) {
+                best_d = d;
+                best = p;
+              }
+            }
+            oracle_distance.push_back(best_d);
+            lookup_distance.push_back(looked_up);
+            if (o.diagnose)
+              std::fprintf(stderr, "task %d cycle %d: decoded tau vs expert's (normalized): looked-up z %.2f, best pair's z %.2f\n",
+                           t, k, looked_up, best_d);
+            if (o.oracle_z) task = lmtr_init->prepareWithZ({seg.task, seg.gamma, seg.features}, m.pairs_z.row(best).transpose());
+          }
           problem = std::make_unique<planner::TrajectoryProblem>(model, params, task);
           init_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
         } catch (const std::invalid_argument& e) {
@@ -468,6 +503,10 @@ int runLmtrBench(const std::vector<std::string>& args) {
         "iterations_to_acceptable: the first iteration with inf_pr <= acceptable_inf_pr (-1: never within "
         "max_iterations); the ratio is LMTR's over the heuristic's.";
     fig7["chain"] = o.chain;
+    fig7["oracle_z"] = o.oracle_z;
+    if (!lookup_distance.empty())
+      fig7["tau_distance_to_expert_median"] = json{{"looked_up_z", percentile(lookup_distance, 0.5)},
+                                                   {"best_pair_z", percentile(oracle_distance, 0.5)}};
     fig7["expert_segments"] = expert_segments;
     fig7["expert_tasks_cut_short"] = expert_tasks_short;
     fig7["training_seeds"] = training_seeds;

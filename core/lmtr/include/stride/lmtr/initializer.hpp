@@ -70,6 +70,10 @@ class LmtrInitializer final : public TrajectoryInitializer {
   // the dynamics (fitForcesToDynamics), everything clipped into the bounds.
   std::vector<double> guess(const planner::TrajectoryProblem& problem) override;
 
+  // prepare() with the given z instead of the looked-up one (diagnosis: what another latent
+  // choice would give on the same task).
+  planner::Task prepareWithZ(const InitializerInput& input, const Eigen::Ref<const Eigen::VectorXd>& z);
+
   // What the last prepare() computed.
   const Eigen::VectorXd& x() const { return x_; }
   const Eigen::VectorXd& z() const { return z_; }

@@ -27,6 +27,10 @@ struct BenchOptions {
   std::string model;
   lmtr::TaskKind kind = lmtr::TaskKind::kFlat;
   int tasks = 8;
+  int first_task = 0;
+  // Diagnosis, not LMTR: z is the expert pair's z whose decoded tau is nearest to the expert's own
+  // tau of the cycle (the best any look-up over the pairs could choose), an upper bound for z selection.
+  bool oracle_z = false;  // tasks first_task .. first_task + tasks - 1 of the seed (to look at a few)
   int cycles = 3;
   int max_iterations = 40;
   std::uint64_t seed = 1000;      // held out: training data uses other seeds
@@ -48,10 +52,10 @@ struct BenchOptions {
 };
 
 const char* kUsage =
-    "usage: stride_bench lmtr --model FILE [--kind flat|terrain] [--tasks N] [--cycles N] [--max-iter N]\n"
+    "usage: stride_bench lmtr --model FILE [--kind flat|terrain] [--tasks N] [--first-task I] [--cycles N] [--max-iter N]\n"
     "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
-    "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose]\n"
+    "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose] [--oracle-z]\n"
     "                         [--exact-hessian] [--warm-start-mu MU] [--chain expert|lmtr]";
 
 double threadCpuMs() {
@@ -223,6 +227,10 @@ BenchOptions parse(const std::vector<std::string>& args) {
       o.exact_hessian = true;
       continue;
     }
+    if (a == "--oracle-z") {
+      o.oracle_z = true;
+      continue;
+    }
     if (a == "--diagnose") {
       o.diagnose = true;
       continue;
@@ -240,6 +248,7 @@ BenchOptions parse(const std::vector<std::string>& args) {
     if (a == "--model") o.model = v;
     else if (a == "--kind") o.kind = lmtr::parseTaskKind(v);
     else if (a == "--tasks") o.tasks = std::stoi(v);
+    else if (a == "--first-task") o.first_task = std::stoi(v);
     else if (a == "--cycles") o.cycles = std::stoi(v);
     else if (a == "--max-iter") o.max_iterations = std::stoi(v);
     else if (a == "--seed") o.seed = std::stoull(v);
@@ -261,6 +270,7 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else throw std::invalid_argument("unknown option '" + a + "'");
   }
   if (o.model.empty()) throw std::invalid_argument("--model FILE is required");
+  if (o.first_task < 0) throw std::invalid_argument("--first-task must be >= 0");
   if (o.tasks < 1 || o.cycles < 1 || o.max_iterations < 1 || o.decoder_runs < 1)
     throw std::invalid_argument("--tasks, --cycles, --max-iter and --decoder-runs must be >= 1");
   return o;
@@ -341,7 +351,9 @@ int runLmtrBench(const std::vector<std::string>& args) {
     int cycles_run = 0, prepare_failures = 0;
     std::vector<double> init_ms;
     int expert_segments = 0, expert_tasks_short = 0;
-    for (int t = 0; t < o.tasks; ++t) {
+    std::unique_ptr<lmtr::LmtrDecoder> oracle_decoder;
+    std::vector<double> oracle_distance, lookup_distance;
+    for (int t = o.first_task; t < o.first_task + o.tasks; ++t) {
       const ShTask sh = sampleShTask(eo, t);
       std::vector<ExpertSegment> experts;
       if (o.chain == "expert") {
@@ -361,6 +373,32 @@ int runLmtrBench(const std::vector<std::string>& args) {
         try {
           const auto t0 = std::chrono::steady_clock::now();
           task = lmtr_init->prepare({seg.task, seg.gamma, seg.features});
+          if (o.oracle_z || o.diagnose) {
+            // Distance (normalized by tau_std) from the decoded tau to the expert's tau of this cycle,
+            // with the looked-up z and with the best pair's z.
+            const lmtr::LmtrModel& m = lmtr_init->model();
+            Eigen::VectorXd expert_tau(m.tau_dim), tau(m.tau_dim);
+            lmtr::encodeSegment(seg.result.solution, lmtr_init->frame(), expert_tau);
+            const auto dist = [&](const Eigen::VectorXd& decoded) { return (decoded - expert_tau).cwiseQuotient(m.tau_std).norm(); };
+            const double looked_up = dist(lmtr_init->tau());
+            if (!oracle_decoder) oracle_decoder = std::make_unique<lmtr::LmtrDecoder>(std::make_shared<const lmtr::LmtrModel>(m));
+            int best = -1;
+            double best_d = std::numeric_limits<double>::infinity();
+            for (int p = 0; p < m.numPairs(); ++p) {
+              oracle_decoder->decode(m.pairs_z.row(p).transpose(), lmtr_init->x(), tau);
+              const double d = dist(tau);
+              if (d < best_d) {
+                best_d = d;
+                best = p;
+              }
+            }
+            oracle_distance.push_back(best_d);
+            lookup_distance.push_back(looked_up);
+            if (o.diagnose)
+              std::fprintf(stderr, "task %d cycle %d: decoded tau vs expert's (normalized): looked-up z %.2f, best pair's z %.2f\n",
+                           t, k, looked_up, best_d);
+            if (o.oracle_z) task = lmtr_init->prepareWithZ({seg.task, seg.gamma, seg.features}, m.pairs_z.row(best).transpose());
+          }
           problem = std::make_unique<planner::TrajectoryProblem>(model, params, task);
           init_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
         } catch (const std::invalid_argument& e) {
@@ -385,6 +423,39 @@ int runLmtrBench(const std::vector<std::string>& args) {
                        lmtr_init->lookupResult().nearest, lmtr_init->lookupResult().nearest_distance,
                        groupViolations(*problem, x_lmtr).c_str(), groupViolations(*problem, x_heur).c_str(),
                        groupViolations(*problem, x_naive).c_str());
+          std::fprintf(stderr, "  lmtr worst: %s\n", problem->describeWorstViolation(x_lmtr.data()).c_str());
+        }
+        if (o.diagnose) {
+          // What the first iterations spend on: each group's violation at the iterate after k
+          // iterations (Ipopt's own iterate, not the best one).
+          planner::SolverOptions short_so = so;
+          short_so.return_best_iterate = false;
+          for (const auto& [name, x0] : {std::pair<const char*, const std::vector<double>*>{"lmtr", &x_lmtr},
+                                         {"heuristic", &x_heur}})
+          {
+            std::vector<double> before = *x0;
+            for (int its : {1, 2, 4, 8, 16}) {
+              short_so.max_iterations = its;
+              const auto r = planner::solve(*problem, *x0, short_so);
+              const std::vector<double>& now = r.solution.variables();
+              // The variables that moved most since the previous report (relative to 1 + |value|).
+              std::vector<std::pair<double, int>> moved;
+              for (std::size_t j = 0; j < now.size(); ++j)
+                moved.push_back({std::abs(now[j] - before[j]) / (1.0 + std::abs(before[j])), static_cast<int>(j)});
+              std::partial_sort(moved.begin(), moved.begin() + 4, moved.end(), std::greater<>());
+              std::string top;
+              for (int m = 0; m < 4; ++m) {
+                const auto j = static_cast<std::size_t>(moved[static_cast<std::size_t>(m)].second);
+                char buf[96];
+                std::snprintf(buf, sizeof buf, " %s %.3g->%.3g", problem->layout()->variableName(static_cast<int>(j)).c_str(),
+                              before[j], now[j]);
+                top += buf;
+              }
+              std::fprintf(stderr, "  %s after %d it: cost %.4g%s\n    moved most:%s\n", name, its,
+                           problem->cost(now.data()), groupViolations(*problem, now).c_str(), top.c_str());
+              before = now;
+            }
+          }
         }
         const planner::SolveResult r_lmtr = planner::solve(*problem, x_lmtr, so);
         heur.add(planner::solve(*problem, x_heur, so), o.acceptable_inf_pr);
@@ -409,6 +480,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
               {"runs", cycles_run},
               {"kind", lmtr::taskKindName(o.kind)},
               {"tasks", o.tasks},
+              {"first_task", o.first_task},
               {"cycles_per_task", o.cycles},
               {"seed", o.seed},
               {"max_iterations", o.max_iterations},
@@ -431,6 +503,10 @@ int runLmtrBench(const std::vector<std::string>& args) {
         "iterations_to_acceptable: the first iteration with inf_pr <= acceptable_inf_pr (-1: never within "
         "max_iterations); the ratio is LMTR's over the heuristic's.";
     fig7["chain"] = o.chain;
+    fig7["oracle_z"] = o.oracle_z;
+    if (!lookup_distance.empty())
+      fig7["tau_distance_to_expert_median"] = json{{"looked_up_z", percentile(lookup_distance, 0.5)},
+                                                   {"best_pair_z", percentile(oracle_distance, 0.5)}};
     fig7["expert_segments"] = expert_segments;
     fig7["expert_tasks_cut_short"] = expert_tasks_short;
     fig7["training_seeds"] = training_seeds;
@@ -438,7 +514,8 @@ int runLmtrBench(const std::vector<std::string>& args) {
                           {"hessian", o.exact_hessian ? "exact" : "limited-memory"},
                           {"warm_start_mu", o.warm_start_mu > 0.0 ? json(o.warm_start_mu) : json(nullptr)},
                           {"lmtr_guess_c2", o.guess.make_base_c2},
-                          {"lmtr_guess_force_fit", o.guess.fit_forces}};
+                          {"lmtr_guess_force_fit", o.guess.fit_forces},
+                          {"lmtr_guess_force_ridge", o.guess.force_ridge}};
     // Paired per-run ratio of iterations to acceptable infeasibility (runs where both got there).
     std::vector<double> ratio;
     for (std::size_t i = 0; i < lm.to_acceptable.size(); ++i)

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -81,3 +84,49 @@ TEST(WalkGait, WalkGoesDownATwentyCentimetreStepWithoutAFall) {
 // footholds >= 5.1 cm, executed >= 3.5 cm from the edge); one fell at 8.6 s, one in CI at
 // 14.7 s after the step. Lockstep runs with depth repeat only while no depth datagram is lost
 // or late, so a test of it failed one CI run in five: not a CI test until it holds.
+
+// Issue #6's 0.20 m step walked UP PERCEIVING: stride_sim publishes depth, the onboard maps it
+// at 6 Hz and every MPC cycle plans on that map, not on the scene's boxes. Footholds are checked
+// against the true edge (x = 1.0 across the whole width): the planned touchdowns (summary) and
+// the executed ones (the measured feet in mid-stance, tracking CSV). Measured when added (on
+// 47feab8, whose lockstep perceiving runs repeat): goal at 23.8 s, 7 of 222 cycles fall back,
+// planned footholds >= 5.9 cm and executed >= 5.6 cm from the edge, 42-50 s of wall time; the
+// same digest in two runs. Not robust yet: with the start moved 5, 10, 15 cm ahead it reached,
+// with 2.5 and 20 cm it fell (8.7 s, a hind thigh; 9.9 s, a hind shank on the riser).
+TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
+  const std::string dir = std::string(STRIDE_BINARY_DIR) + "/test_walk_gait_" + std::to_string(getpid()) + "_up";
+  const SilRun r = sil("--scenario " + scenario("step_up_0.20.yaml") + " --gait walk --duration 28 --stop-on-fall --artifacts " + dir);
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  const auto& o = j["onboard"];
+  const double planned_edge =
+      o["min_planned_foothold_edge_distance_m"].is_number() ? o["min_planned_foothold_edge_distance_m"].get<double>() : -1.0;
+  const double kEdgeX = 1.0;
+  double executed_edge = 1e9;
+  int executed = 0;
+  for (const auto& p : executedFootholds(dir + "/tracking.csv")) {
+    executed_edge = std::min(executed_edge, std::abs(p[0] - kEdgeX));
+    ++executed;
+  }
+  std::printf("walk up 0.20 m perceiving: reached %d at %s s, fell %d (%s at %s s), final %s, cycles %d replans %d fallbacks %d, "
+              "map uses %d, map RMSE off edges %.4f m | footholds: planned %d, min distance to the edge %.3f m; executed %d, "
+              "min %.3f m | solve p50 %.0f ms, wall %.0f s\n",
+              j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
+              j.value("fell_reason", "").c_str(), j["sim"]["fell_time_s"].dump().c_str(), j["sim"]["final_base"].dump().c_str(),
+              o.value("mpc_cycles", 0), j.value("replans", 0), j.value("fallbacks", 0), o.value("map_uses", 0),
+              o["map_check"].value("rmse_off_edges_m", -1.0), o.value("planned_footholds", 0), planned_edge, executed, executed_edge,
+              j["solve_ms"].value("p50", 0.0), j.value("wall_time_s", 0.0));
+  EXPECT_EQ(o.value("perception", ""), "on");
+  EXPECT_NE(o.value("terrain", "").find("height map"), std::string::npos);
+  EXPECT_GE(o.value("map_uses", 0), o.value("mpc_cycles", 1 << 30)) << "every MPC cycle planned on the perceived map";
+  EXPECT_LE(o["map_check"].value("rmse_off_edges_m", 1.0), 0.01);
+  EXPECT_FALSE(j.value("fell", true)) << j.value("fell_reason", "");
+  EXPECT_TRUE(j.value("reached_goal", false)) << "final base " << j["sim"]["final_base"].dump();
+  EXPECT_GT(o.value("planned_footholds", 0), 20);
+  EXPECT_GE(planned_edge, 0.03) << "planned footholds at least 3 cm from the edge";
+  EXPECT_GT(executed, 40);
+  EXPECT_GE(executed_edge, 0.03) << "executed footholds at least 3 cm from the edge";
+  const int cycles = o.value("mpc_cycles", 0);
+  EXPECT_EQ(j.value("replans", 0) + j.value("fallbacks", 0), cycles);
+  EXPECT_LE(j.value("fallbacks", 999), cycles / 10) << "under 10% of the cycles fall back";
+}

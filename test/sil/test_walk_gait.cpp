@@ -79,23 +79,15 @@ TEST(WalkGait, WalkGoesDownATwentyCentimetreStepWithoutAFall) {
   EXPECT_EQ(j.value("replans", 0) + j.value("fallbacks", 0), o.value("mpc_cycles", -1));
 }
 
-// The walk down the 0.20 m step PERCEIVING (stride_sil --scenario scenarios/step_down_0.20.yaml
-// --gait walk, depth on) reached its goal in 8 of 10 lockstep runs in session 5 (planned
-// footholds >= 5.1 cm, executed >= 3.5 cm from the edge); one fell at 8.6 s, one in CI at
-// 14.7 s after the step. Lockstep runs with depth repeat only while no depth datagram is lost
-// or late, so a test of it failed one CI run in five: not a CI test until it holds.
-
-// Issue #6's 0.20 m step walked UP PERCEIVING: stride_sim publishes depth, the onboard maps it
-// at 6 Hz and every MPC cycle plans on that map, not on the scene's boxes. Footholds are checked
+// Issue #6's 0.20 m step walked PERCEIVING: stride_sim publishes depth, the onboard maps it at
+// 6 Hz and every MPC cycle plans on that map, not on the scene's boxes. Footholds are checked
 // against the true edge (x = 1.0 across the whole width): the planned touchdowns (summary) and
-// the executed ones (the measured feet in mid-stance, tracking CSV). Measured when added (on
-// 47feab8, whose lockstep perceiving runs repeat): goal at 23.8 s, 7 of 222 cycles fall back,
-// planned footholds >= 5.9 cm and executed >= 5.6 cm from the edge, 42-50 s of wall time; the
-// same digest in two runs. Not robust yet: with the start moved 5, 10, 15 cm ahead it reached,
-// with 2.5 and 20 cm it fell (8.7 s, a hind thigh; 9.9 s, a hind shank on the riser).
-TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
-  const std::string dir = std::string(STRIDE_BINARY_DIR) + "/test_walk_gait_" + std::to_string(getpid()) + "_up";
-  const SilRun r = sil("--scenario " + scenario("step_up_0.20.yaml") + " --gait walk --duration 28 --stop-on-fall --artifacts " + dir);
+// the executed ones (the measured feet in mid-stance, tracking CSV). Since 47feab8 lockstep
+// perceiving runs repeat (the same digest twice), so each of these is one deterministic run.
+namespace {
+void expectPerceivingStepWalk(const std::string& scenario_file, const std::string& what) {
+  const std::string dir = std::string(STRIDE_BINARY_DIR) + "/test_walk_gait_" + std::to_string(getpid()) + "_" + what;
+  const SilRun r = sil("--scenario " + scenario(scenario_file) + " --gait walk --duration 28 --stop-on-fall --artifacts " + dir);
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto& j = r.report;
   const auto& o = j["onboard"];
@@ -108,10 +100,10 @@ TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
     executed_edge = std::min(executed_edge, std::abs(p[0] - kEdgeX));
     ++executed;
   }
-  std::printf("walk up 0.20 m perceiving: reached %d at %s s, fell %d (%s at %s s), final %s, cycles %d replans %d fallbacks %d, "
+  std::printf("walk %s 0.20 m perceiving: reached %d at %s s, fell %d (%s at %s s), final %s, cycles %d replans %d fallbacks %d, "
               "map uses %d, map RMSE off edges %.4f m | footholds: planned %d, min distance to the edge %.3f m; executed %d, "
               "min %.3f m | solve p50 %.0f ms, wall %.0f s\n",
-              j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
+              what.c_str(), j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
               j.value("fell_reason", "").c_str(), j["sim"]["fell_time_s"].dump().c_str(), j["sim"]["final_base"].dump().c_str(),
               o.value("mpc_cycles", 0), j.value("replans", 0), j.value("fallbacks", 0), o.value("map_uses", 0),
               o["map_check"].value("rmse_off_edges_m", -1.0), o.value("planned_footholds", 0), planned_edge, executed, executed_edge,
@@ -130,3 +122,16 @@ TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
   EXPECT_EQ(j.value("replans", 0) + j.value("fallbacks", 0), cycles);
   EXPECT_LE(j.value("fallbacks", 999), cycles / 10) << "under 10% of the cycles fall back";
 }
+}  // namespace
+
+// Measured when added (47feab8): goal at 23.8 s, 7 of 222 cycles fall back, planned footholds
+// >= 5.9 cm and executed >= 5.6 cm from the edge, 42-50 s of wall time. Not robust yet: with the
+// start moved 5, 10, 15 cm ahead it reached, with 2.5 and 20 cm it fell (8.7 s, a hind thigh;
+// 9.9 s, a hind shank on the riser).
+TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) { expectPerceivingStepWalk("step_up_0.20.yaml", "up"); }
+
+// Measured (6a9eef9): goal at 23.68 s, 8 of 215 cycles fall back, planned >= 5.1 cm and executed
+// >= 4.3 cm from the edge. Before 47feab8 it reached in 8 of 10 runs (tick 0's depth frame raced
+// the handshake). Not robust yet: with the start moved 5 and 10 cm ahead it fell (9.3 s, 11.4 s,
+// a hind thigh).
+TEST(WalkGait, WalkPerceivingGoesDownATwentyCentimetreStepWithoutAFall) { expectPerceivingStepWalk("step_down_0.20.yaml", "down"); }

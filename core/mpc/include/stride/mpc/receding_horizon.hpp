@@ -78,6 +78,14 @@ Measurement measurementAtTaskStart(const planner::Task& task, double t = 0.0);
 // step, so the returned plan misses the newest target by what the prediction moved in that 5 ms;
 // with 0.5, 2-6 of 135 flat_goal_3m cycles were rejected for initial_base at 1.0-1.5 x its 2 cm
 // limit (velocity errors jumping at touchdowns, presumably), with 0.25 none.
+// Session 6 (measured, not adopted): after the 150 N push the plans start 0.3-0.45 m/s slower
+// sideways than the robot (0.25 of the error taken), the WBC's base PD then asks 15-21 m/s^2, its
+// QP holds a planned-stance foot at its 2 N floor and the lone diagonal takes 750 N at the next
+// lift-off. Push survival over noise seeds 1-4 x both KKT variants of session 5: these gains 3 of
+// 8, velocity gains 1 5 of 8 (and the fast-KKT 5.5 min run and terrain-offset seed 3 reach), but
+// with 1 the walk standing at its goal moves its joints at 4.8 rad/s and N = 10 falls back in
+// 2 of 81 cycles; gains raised only where more than 0.05 m/s / 0.1 rad/s would be left out: 5 of 8,
+// walk 8 of 257 fallbacks. The push outcome is a coin flip under rounding in every variant.
 struct PredictionGains {
   double position = 0.5;
   double orientation = 0.5;

@@ -55,12 +55,12 @@ struct WbcReference {
   Eigen::Quaterniond base_quat = Eigen::Quaterniond::Identity();
   Vec3 base_ang_vel = Vec3::Zero();   // world frame
   Vec3 base_ang_acc = Vec3::Zero();   // world frame
-  FootArray foot_pos = zeroFeet();               // foot sphere centres
+  FootArray foot_pos = zeroFeet();        // foot sphere centres
   FootArray foot_vel = zeroFeet();
   FootArray foot_acc = zeroFeet();
   ContactFlags contact{};             // planned stance
-  FootArray foot_force = zeroFeet();             // planned contact force on the robot, N
-  FootArray contact_normal = zeroFeet();         // terrain normal under each foot (unit); zero = +z
+  FootArray foot_force = zeroFeet();      // planned contact force on the robot, N
+  FootArray contact_normal = zeroFeet();  // terrain normal under each foot (unit); zero = +z
   // Planned touchdown vertical speed (m/s, >= 0) a late foot keeps moving down with (Sec. III-F).
   std::array<double, kNumLegs> touchdown_speed{};
 };
@@ -112,7 +112,7 @@ struct WbcOutput {
   JointVector kp = JointVector::Zero();
   JointVector kd = JointVector::Zero();
   DofVector qdd = DofVector::Zero();
-  FootArray force = zeroFeet();                         // contact forces chosen, world
+  FootArray force = zeroFeet();              // contact forces chosen, world
   ContactFlags stance{};                     // feet the QP treated as stance
   bool solved = false;                       // QP converged this tick
   bool fallback = false;                     // previous torques reused

@@ -19,7 +19,9 @@
 #include <stride_lcm/robot_state_t.hpp>
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -315,6 +317,14 @@ int main(int argc, char** argv) {
     }
     logger = spawn({"/usr/bin/lcm-logger", "--lcm-url=" + url, "--force", "--flush-interval=10", args.log}, false);
     have_logger = true;
+    // The recorder must keep up with a lockstep run that goes as fast as the machine allows: at
+    // the default policy, under ctest -j2, it lost 1 of 1001 states (LCM drops what a slow handler
+    // leaves queued). SCHED_FIFO 1 puts it above every default-policy thread; else nice -10.
+    sched_param sp{};
+    sp.sched_priority = 1;
+    if (sched_setscheduler(logger.pid, SCHED_FIFO, &sp) != 0 && setpriority(PRIO_PROCESS, static_cast<id_t>(logger.pid), -10) != 0)
+      std::cerr << "stride_sil: lcm-logger keeps the default priority (" << std::strerror(errno)
+                << "); on a loaded machine it may drop messages\n";
     // Wait until the logger records (a probe message shows up in its file), so the run's first
     // state is in the log.
     lcm::LCM probe(url);

@@ -131,7 +131,7 @@ void expectPerceivingStepWalk(const std::string& scenario_file, const std::strin
 TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) { expectPerceivingStepWalk("step_up_0.20.yaml", "up"); }
 
 // Measured (6a9eef9): goal at 23.68 s, 8 of 215 cycles fall back, planned >= 5.1 cm and executed
-// >= 4.3 cm from the edge. Before 47feab8 it reached in 8 of 10 runs (tick 0's depth frame raced
-// the handshake). Not robust yet: with the start moved 5 and 10 cm ahead it fell (9.3 s, 11.4 s,
+// >= 4.3 cm from the edge. Before 47feab8, when runs differed by whether tick 0's depth frame
+// was fused, it reached in 8 of 10. Not robust yet: with the start moved 5 and 10 cm ahead it fell (9.3 s, 11.4 s,
 // a hind thigh).
 TEST(WalkGait, WalkPerceivingGoesDownATwentyCentimetreStepWithoutAFall) { expectPerceivingStepWalk("step_down_0.20.yaml", "down"); }

@@ -44,8 +44,7 @@ void expectPhysicallyConsistent(const WholeBodyController& wbc, const WbcOutput&
     if (out.stance[leg]) {
       EXPECT_LT((m.footJacobian(leg) * out.qdd + m.footJdotQd(leg)).norm(), 1e-4) << "leg " << leg;
       EXPECT_GE(f.z(), wbc.gains().min_normal_force - 1e-4);
-      EXPECT_LE(std::abs(f.x()), mu * f.z() + 1e-4);
-      EXPECT_LE(std::abs(f.y()), mu * f.z() + 1e-4);
+      EXPECT_LE(std::abs(f.x()) + std::abs(f.y()), mu * f.z() + 1e-4);  // the friction diamond
     } else {
       EXPECT_LT(f.norm(), 1e-5) << "leg " << leg;
     }
@@ -177,4 +176,24 @@ TEST(WholeBodyController, JointTargetsStayInsideTheJointRange) {
   EXPECT_LE(out.qd_des.cwiseAbs().maxCoeff(), wbc->gains().max_joint_speed_target);
   // Joints inside their range keep the one-tick prediction.
   EXPECT_NEAR(out.q_des[1], s.q[1] + 0.0025 * s.qd[1], 1e-3);
+}
+
+// A base acceleration asked along the diagonal needs more friction than the ground gives: the
+// tangential forces stay inside the diamond |f_x| + |f_y| <= mu f_z (MuJoCo's pyramid has that
+// section). The box |f_x|, |f_y| <= mu f_z it replaced gave up to 2 mu f_z here.
+TEST(WholeBodyController, DiagonalPushStaysInsideTheFrictionDiamond) {
+  auto wbc = makeWbc();
+  WbcState s = nominalState();
+  const_cast<ControllerModel&>(wbc->model()).update(s);
+  WbcReference r = holdReference(s, wbc->model());
+  r.base_lin_acc = Vec3(8.0, 8.0, 0.0);
+  const WbcOutput& out = wbc->tick(s, r);
+  ASSERT_TRUE(out.solved);
+  expectPhysicallyConsistent(*wbc, out, wbc->gains().friction_coeff, 80.0);
+  double ratio = 0.0;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const Vec3& f = out.force[leg];
+    ratio = std::max(ratio, (std::abs(f.x()) + std::abs(f.y())) / f.z());
+  }
+  EXPECT_NEAR(ratio, wbc->gains().friction_coeff, 0.02) << "the friction limit is active";
 }

@@ -165,16 +165,20 @@ void WholeBodyController::buildProblem(const WbcState& state, const WbcReference
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const size_t li = static_cast<size_t>(leg);
     const int fc = kNumDofs + 3 * leg;
-    const int row = 5 * leg;
+    const int row = kFrictionRowsPerLeg * leg;
     Vec3 n = ref_.contact_normal[li];
     n = n.squaredNorm() > 1e-12 ? n.normalized() : Vec3::UnitZ();
     Vec3 t1 = (std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(n).normalized();
     const Vec3 t2 = n.cross(t1);
     t1 = t2.cross(n);
-    C.block<1, 3>(row + 0, fc) = (t1 - mu * n).transpose();
-    C.block<1, 3>(row + 1, fc) = (-t1 - mu * n).transpose();
-    C.block<1, 3>(row + 2, fc) = (t2 - mu * n).transpose();
-    C.block<1, 3>(row + 3, fc) = (-t2 - mu * n).transpose();
+    // |f.t1| + |f.t2| <= mu f.n: MuJoCo's pyramidal cone (edges n +- mu_sim t_i) has this
+    // diamond section, so with mu below the sim's 0.8 the forces are ones the ground gives. The
+    // box |f.t_i| <= mu f.n it replaced reaches mu sqrt(2) on the diagonals: stance feet slid
+    // 6-14 cm under (-65, -74, 117) N while a swing's reference jumped at a plan switch.
+    C.block<1, 3>(row + 0, fc) = (t1 + t2 - mu * n).transpose();
+    C.block<1, 3>(row + 1, fc) = (t1 - t2 - mu * n).transpose();
+    C.block<1, 3>(row + 2, fc) = (-t1 + t2 - mu * n).transpose();
+    C.block<1, 3>(row + 3, fc) = (-t1 - t2 - mu * n).transpose();
     C.block<1, 3>(row + 4, fc) = n.transpose();
     for (int k = 0; k < 4; ++k) {
       l[row + k] = -kInf;
@@ -183,7 +187,7 @@ void WholeBodyController::buildProblem(const WbcState& state, const WbcReference
     l[row + 4] = stance[li] ? gains_.min_normal_force : 0.0;
     u[row + 4] = gains_.max_normal_force;
   }
-  const int trow = 5 * kNumLegs;
+  const int trow = kFrictionRowsPerLeg * kNumLegs;
   C.block<kNumJoints, kNumDofs>(trow, 0) = M.bottomRows<kNumJoints>();
   for (int leg = 0; leg < kNumLegs; ++leg) {
     C.block<kNumJoints, 3>(trow, kNumDofs + 3 * leg) = -m.footJacobian(leg).rightCols<kNumJoints>().transpose();

@@ -74,7 +74,7 @@ struct WbcGains {
   double w_swing = 100.0;
   double w_force = 1e-3;        // per N^2
   double w_qdd_reg = 1e-4;      // regularization of all accelerations
-  double friction_coeff = 0.6;  // pyramid (inner approximation of the sim's cone)
+  double friction_coeff = 0.6;  // |f_t1| + |f_t2| <= mu f_n (inside the sim's mu = 0.8 pyramid)
   double min_normal_force = 2.0;     // N, in stance
   double max_normal_force = 1000.0;  // N
   double torque_limit = 80.0;        // N m (also taken from the URDF, the smaller wins)

@@ -20,7 +20,8 @@
 namespace stride::wbc {
 
 inline constexpr int kNumEqualities = 6 + kNumForces;             // 18
-inline constexpr int kNumInequalities = 5 * kNumLegs + kNumJoints;  // 32
+inline constexpr int kFrictionRowsPerLeg = 5;  // the friction diamond 4, normal force 1
+inline constexpr int kNumInequalities = kFrictionRowsPerLeg * kNumLegs + kNumJoints;  // 32
 
 class WholeBodyController {
  public:

@@ -274,7 +274,7 @@ TEST(PlannerSwingPath, RowsMatchFiniteDifferencesOnARampAndAreAbsentOnFlatGround
   for (const auto& g : p.rowGroups())
     if (g.name == "swing_path") rows = &g;
   ASSERT_NE(rows, nullptr);
-  EXPECT_EQ(rows->count, 2 * 11) << "the two front feet swing towards the box, the hind feet stay on flat ground";
+  EXPECT_EQ(rows->count, 2 * (11 + 10)) << "the two front feet swing towards the box, the hind feet stay on flat ground";
   std::mt19937 rng(5);
   std::normal_distribution<double> n01(0.0, 1.0);
   for (int trial = 0; trial < 3; ++trial) {

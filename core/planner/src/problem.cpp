@@ -164,6 +164,8 @@ void PlannerParams::validate() const {
   if (!(swing_path_margin >= 0.0)) fail("swing_path_margin must be >= 0");
   if (!(swing_path_activation >= 0.0)) fail("swing_path_activation must be >= 0");
   if (!(swing_path_max_vertical_acceleration > 0.0)) fail("swing_path_max_vertical_acceleration must be > 0");
+  if (!(shank_knee_offset_xy >= 0.0) || !(shank_knee_offset_z >= 0.0) || !(shank_radius >= 0.0))
+    fail("shank_knee_offset_xy, shank_knee_offset_z and shank_radius must be >= 0");
   if (force_polys_per_stance < 2) fail("force_polys_per_stance must be >= 2");
   if (!(max_pitch_roll > 0.0 && max_pitch_roll < 1.5)) fail("max_pitch_roll must be in (0, 1.5)");
 }

@@ -65,6 +65,15 @@ SwingPoint swingPoint(const double* b, int half, double u) {
   return s;
 }
 
+// The touchdown foothold P2 as a point of the same form (its Jacobian is the identity on P2).
+SwingPoint footholdPoint(const double* b) {
+  SwingPoint s;
+  s.p = Eigen::Map<const Vec3>(b + foot_var::kStance2Pos);
+  s.D.setZero();
+  s.D.block<3, 3>(0, foot_var::kStance2Pos).setIdentity();
+  return s;
+}
+
 // Smooth maximum of a and b: (a + b)/2 + sqrt(((a - b)/2)^2 + (eps/2)^2), with gradient and Hessian.
 struct SmoothMax2 {
   double v;
@@ -108,6 +117,15 @@ void SwingPathRows::build(const ProblemLayout& L, const Task& task, const std::a
   clearance_ = p.swing_clearance;
   max_apex_ = p.max_apex_height;
   max_acc_ = p.swing_path_max_vertical_acceleration;
+  shank_ = p.shank_knee_offset_z > 0.0;
+  shank_radius_ = p.shank_radius;
+  shank_widen_ = p.shank_radius + p.swing_path_margin;
+  const double yaw = task.start.euler.z();
+  const Vec2 heading(std::cos(yaw), std::sin(yaw));
+  for (int i = 0; i < kNumFeet; ++i) {
+    const double side = i < 2 ? -1.0 : 1.0;  // LF, RF knees behind their feet; LH, RH ahead
+    knee_offset_[static_cast<size_t>(i)] << side * p.shank_knee_offset_xy * heading, p.shank_knee_offset_z;
+  }
   num_rows_ = 0;
   for (int i = 0; i < kNumFeet; ++i) {
     const FootState& fs = task.feet[static_cast<size_t>(i)];
@@ -123,7 +141,7 @@ void SwingPathRows::build(const ProblemLayout& L, const Task& task, const std::a
         hmax = std::max(hmax, h);
       }
     active_[static_cast<size_t>(i)] = hmax - hmin > p.swing_path_activation;
-    if (active(i)) num_rows_ += kRowsPerFoot;
+    if (active(i)) num_rows_ += rowsPerFoot();
   }
 }
 
@@ -142,6 +160,11 @@ void SwingPathRows::bounds(double* lower, double* upper) const {
       lower[r] = -kInf;
       upper[r] = 0.0;
     }
+    if (!shank_) continue;
+    for (int k = 0; k < kShankRows; ++k, ++r) {
+      lower[r] = clearance_;
+      upper[r] = kInf;
+    }
   }
 }
 
@@ -151,22 +174,23 @@ void SwingPathRows::eval(const ProblemLayout& L, const double* x, int row0, doub
     if (!active(i)) continue;
     const FootLayout& f = L.feet[static_cast<size_t>(i)];
     const double* b = x + f.offset;
-    for (int half = 0; half < 2; ++half)
-      for (double u : kFractions) {
-        const SwingPoint s = swingPoint(b, half, u);
-        const terrain::HeightSample hs = L.terrain->clearanceSample(s.p.x(), s.p.y(), widen_);
-        g[row] = s.p.z() - hs.height - radius_;
-        if (w) {
-          const Eigen::RowVector3d dz(-hs.gradient.x(), -hs.gradient.y(), 1.0);
-          const Eigen::Matrix<double, 1, foot_var::kForces> J = dz * s.D;
-          // The parameters this half moves (its own fixed pattern).
-          const int first = half == 0 ? foot_var::kStance1Pos : foot_var::kApexPos;
-          const int end = half == 0 ? foot_var::kTouchdownVz : foot_var::kForces;
-          w->put(row, f.offset + foot_var::kSwingDuration, J[foot_var::kSwingDuration]);
-          for (int l = first; l < end; ++l) w->put(row, f.offset + l, J[l]);
-        }
-        ++row;
+    // A point above the terrain widened by `widen`: p_z - h(p_xy) - radius.
+    auto pointRow = [&](const SwingPoint& s, int half, double widen, double radius) {
+      const terrain::HeightSample hs = L.terrain->clearanceSample(s.p.x(), s.p.y(), widen);
+      g[row] = s.p.z() - hs.height - radius;
+      if (w) {
+        const Eigen::RowVector3d dz(-hs.gradient.x(), -hs.gradient.y(), 1.0);
+        const Eigen::Matrix<double, 1, foot_var::kForces> J = dz * s.D;
+        // The parameters this half moves (its own fixed pattern).
+        const int first = half == 0 ? foot_var::kStance1Pos : foot_var::kApexPos;
+        const int end = half == 0 ? foot_var::kTouchdownVz : foot_var::kForces;
+        w->put(row, f.offset + foot_var::kSwingDuration, J[foot_var::kSwingDuration]);
+        for (int l = first; l < end; ++l) w->put(row, f.offset + l, J[l]);
       }
+      ++row;
+    };
+    for (int half = 0; half < 2; ++half)
+      for (double u : kFractions) pointRow(swingPoint(b, half, u), half, widen_, radius_);
     // Apex height over the highest of the ground under it and the footholds.
     const int ax = foot_var::kApexPos, p1z = foot_var::kStance1Pos + 2, p2z = foot_var::kStance2Pos + 2;
     const terrain::HeightSample ha = L.terrain->sample(b[ax], b[ax + 1]);
@@ -195,6 +219,19 @@ void SwingPathRows::eval(const ProblemLayout& L, const double* x, int row0, doub
       }
       ++row;
     }
+    if (!shank_) continue;
+    const Vec3& knee = knee_offset_[static_cast<size_t>(i)];
+    for (double lam : kShankFootholdFractions) {
+      SwingPoint s = footholdPoint(b);
+      s.p += lam * knee;
+      pointRow(s, 1, shank_widen_, shank_radius_);
+    }
+    for (int half = 0; half < 2; ++half)
+      for (double u : kFractions) {
+        SwingPoint s = swingPoint(b, half, u);
+        s.p += kShankPathFraction * knee;
+        pointRow(s, half, shank_widen_, shank_radius_);
+      }
   }
 }
 
@@ -209,19 +246,19 @@ void SwingPathRows::addHessian(const ProblemLayout& L, const double* x, const do
       H(a, c) += v;
       H(c, a) += v;
     };
+    auto pointHessian = [&](const SwingPoint& s, int half, double widen) {
+      const double lv = lambda[row++];
+      const terrain::HeightSample hs = L.terrain->clearanceSample(s.p.x(), s.p.y(), widen);
+      // g = p_z - h(p_xy): -D_xy^T Hh D_xy, plus the bilinear T_swing x velocity terms.
+      const Eigen::Matrix<double, 2, foot_var::kForces> Dxy = s.D.topRows<2>();
+      H.topLeftCorner<foot_var::kForces, foot_var::kForces>() -= lv * Dxy.transpose() * hs.hessian * Dxy;
+      const int cT = foot_var::kSwingDuration;
+      sym(cT, foot_var::kApexVelXY, -lv * hs.gradient.x() * s.cross_xy);
+      sym(cT, foot_var::kApexVelXY + 1, -lv * hs.gradient.y() * s.cross_xy);
+      if (half == 1) sym(cT, foot_var::kTouchdownVz, lv * s.cross_z);
+    };
     for (int half = 0; half < 2; ++half)
-      for (double u : kFractions) {
-        const double lv = lambda[row++];
-        const SwingPoint s = swingPoint(b, half, u);
-        const terrain::HeightSample hs = L.terrain->clearanceSample(s.p.x(), s.p.y(), widen_);
-        // g = p_z - h(p_xy): -D_xy^T Hh D_xy, plus the bilinear T_swing x velocity terms.
-        const Eigen::Matrix<double, 2, foot_var::kForces> Dxy = s.D.topRows<2>();
-        H.topLeftCorner<foot_var::kForces, foot_var::kForces>() -= lv * Dxy.transpose() * hs.hessian * Dxy;
-        const int cT = foot_var::kSwingDuration;
-        sym(cT, foot_var::kApexVelXY, -lv * hs.gradient.x() * s.cross_xy);
-        sym(cT, foot_var::kApexVelXY + 1, -lv * hs.gradient.y() * s.cross_xy);
-        if (half == 1) sym(cT, foot_var::kTouchdownVz, lv * s.cross_z);
-      }
+      for (double u : kFractions) pointHessian(swingPoint(b, half, u), half, widen_);
     const double lv = lambda[row++];
     const int ax = foot_var::kApexPos, p1z = foot_var::kStance1Pos + 2, p2z = foot_var::kStance2Pos + 2;
     const terrain::HeightSample ha = L.terrain->sample(b[ax], b[ax + 1]);
@@ -249,6 +286,19 @@ void SwingPathRows::addHessian(const ProblemLayout& L, const double* x, const do
       H(end, ax + 2) -= 2.0 * la;
       H(foot_var::kSwingDuration, foot_var::kSwingDuration) -= la * k * 3.0 * Tp * Tp;
     }
+    if (!shank_) continue;
+    const Vec3& knee = knee_offset_[static_cast<size_t>(i)];
+    for (double lam : kShankFootholdFractions) {
+      SwingPoint s = footholdPoint(b);
+      s.p += lam * knee;
+      pointHessian(s, 1, shank_widen_);
+    }
+    for (int half = 0; half < 2; ++half)
+      for (double u : kFractions) {
+        SwingPoint s = swingPoint(b, half, u);
+        s.p += kShankPathFraction * knee;
+        pointHessian(s, half, shank_widen_);
+      }
   }
 }
 

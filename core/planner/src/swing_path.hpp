@@ -12,6 +12,12 @@
 //  - per swing polynomial, the vertical acceleration its rise or drop needs, 6 dz / T^2, at most
 //    swing_path_max_vertical_acceleration: a swing onto a 0.20 m step in the 0.2 s minimum
 //    asked ~100 m/s^2 of the leg, the WBC could not give it and the stance feet slipped.
+//  - the shank: points part way from the foot to the knee above the terrain widened by the shank,
+//    at the touchdown foothold and along the swing. ANYmal's knees point inwards, so a front
+//    shank trails behind its foot and a hind shank leans ahead of it; a front foot set down
+//    just past a drop, or a hind foot close below a riser, put the shank on the edge (issue #6:
+//    the walk's shanks hit the step). The knee offset is the nominal stance's, in the heading
+//    the robot has at t = 0 (PlannerParams::shank_knee_offset_*).
 // Feet over flat ground get no rows, so flat problems are unchanged.
 
 #include <stride/planner/problem.hpp>
@@ -42,7 +48,12 @@ class SwingPathRows {
   // Samples per swing polynomial at these fractions of it (the old rows sit at 0.5).
   static constexpr std::array<double, 4> kFractions{0.2, 0.4, 0.6, 0.8};
   static constexpr int kPathRows = 2 * static_cast<int>(kFractions.size());
-  static constexpr int kRowsPerFoot = kPathRows + 3;  // + apex height, + 2 accelerations
+  // Shank points at these fractions of the foot-knee offset: on the touchdown foothold, and on
+  // every path sample.
+  static constexpr std::array<double, 2> kShankFootholdFractions{0.3, 0.6};
+  static constexpr double kShankPathFraction = 0.45;
+  static constexpr int kShankRows = static_cast<int>(kShankFootholdFractions.size()) + kPathRows;
+  int rowsPerFoot() const { return kPathRows + 3 + (shank_ ? kShankRows : 0); }  // + apex height, + 2 accelerations
 
  private:
   std::array<bool, kNumFeet> active_{};
@@ -52,6 +63,10 @@ class SwingPathRows {
   double clearance_ = 0.0;    // samples' lower bound
   double max_apex_ = 0.0;     // apex row's upper bound
   double max_acc_ = 0.0;      // vertical acceleration bound
+  bool shank_ = false;        // shank rows on
+  double shank_widen_ = 0.0;  // terrain widening for the shank points: shank radius + margin
+  double shank_radius_ = 0.0;
+  std::array<Vec3, kNumFeet> knee_offset_{};  // foot to knee, world
 };
 
 }  // namespace stride::planner::detail

@@ -59,6 +59,12 @@ struct PlannerParams {
   // plus swing_path_margin, and the apex bound counts from the higher foothold (swing_path.hpp).
   double swing_path_margin = 0.01;
   double swing_path_activation = 0.01;
+  // Shank rows of those feet (swing_path.hpp): the knee sits this far from the foot in the
+  // nominal stance (behind it on the front legs, ahead on the hind legs; 0.17 m, 0.30 m above),
+  // the shank's collision cylinder has this radius. shank_knee_offset_z = 0 turns them off.
+  double shank_knee_offset_xy = 0.17;
+  double shank_knee_offset_z = 0.30;
+  double shank_radius = 0.02;
   // m/s^2: a flat trot's 8 cm swings need ~21. At 40 the plans of trot_step_up_box leave a 187 N
   // dynamics residual between samples (test_planner_solve allows 128) and trot_2.4s_step_0.2m
   // takes 199 of its 200 iterations; at 60 they pass (the walking stack sets 40, see walking.cpp).

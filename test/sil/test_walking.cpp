@@ -27,15 +27,14 @@ TEST(Walking, TrotReachesAGoalThreeMetresAheadWithoutFalling) {
 }
 
 // Issue #5: the MPC keeps up at 10 Hz with N = 10 iterations per cycle (the paper's count; the
-// trot's default is 20), with the phase durations kept within 0.08 s of the gait timing (the
-// planner's default window is 0.15 s). Measured in lockstep, N = 10 at 0.15 fell on this run
-// without depth; at 0.08 it reached with 1/75, 0/79, 0/78 fallbacks perceiving (noise seeds 1-3).
-// 0.08 is not the trot's default: with it the 150 N push and the 20 ms command delay fault runs
-// fell. The refinement solve p99 is printed (the 80 ms target is a figure of the report, not
-// asserted: wall time on a shared machine).
+// trot's default is 20). At N <= 10 the trot preset keeps the phase durations within 0.08 s of
+// the gait timing (the planner's default window is 0.15 s, gait_presets.cpp has the figures);
+// at 20 iterations the trot keeps 0.15: with 0.08 the 150 N push and the 20 ms command delay
+// fault runs fell. The refinement solve p99 is printed (the 80 ms target is a figure of the
+// report, not asserted: wall time on a shared machine).
 TEST(Walking, TrotWithTenIterationsPerCycleReachesTheGoal) {
   const SilRun r = sil("--scenario " + scenario("flat_goal_3m.yaml") +
-                       " --gait trot --no-depth --max-iter 10 --planner-param duration_window=0.08");
+                       " --gait trot --no-depth --max-iter 10");
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto& j = r.report;
   const auto& refine = j["onboard"]["refinement_solve_ms"];
@@ -46,6 +45,7 @@ TEST(Walking, TrotWithTenIterationsPerCycleReachesTheGoal) {
               refine["p50"].get<double>(), refine["p99"].get<double>(), refine["max"].get<double>(),
               j["real_time_factor"].get<double>());
   expectPlannedWalkToGoal(j, 60);  // with under 2% of the cycles falling back
+  EXPECT_EQ(j["onboard"]["planner_duration_window_s"].get<double>(), 0.08) << "the preset's window at N = 10";
 }
 
 // Issue #5: a goal 1 m to the left, turned by 90 degrees. Reached at about 6 s of sim time (the

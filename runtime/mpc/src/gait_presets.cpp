@@ -24,6 +24,12 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     // WBC missed 0.7-4% of its ticks in four runs, at 60 0.02-0.05% in two 20 s runs (later 60 s
     // runs: 0.24-1.4%, in bursts, so not the only cause).
     p.swing_max_vertical_acceleration = 40.0;
+    // The base-height reference runs in a line from the start's terrain to the goal's; at 10 it
+    // held the base low while the front feet stood on the 0.20 m step, the front knees folded
+    // back onto the edge (step_up_0.20 perceiving: LF shank at 12.1 s). Measured at 0.1 (with
+    // the shank rows): the perceiving walk up and down reach their goals, the true-terrain walk
+    // down from 4 starts 3 of 4, up 1 of 4 (at 10: 4 of 4 and 0 of 4, the perceiving walks fail).
+    p.w_base_height = 0.1;
     // The perceived 0.20 m step (lockstep, stride_sil step_down_0.20 / step_up_0.20 --gait walk):
     // with these the walk down reached its goal in 4 of 5 runs (before: fell at 13.7 s, hind
     // feet on the perceived edge, which lay 6-8 cm past the true one). The trot keeps the
@@ -45,6 +51,11 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     // 10 iterations fall (most refinements rejected), so do 0.45 m/s.
     p.max_speed_mps = 0.35;
     p.max_iterations = 20;
+    // N = 10 (the 10 Hz, 1.2 s target): a truncated solve cannot make durations that moved far
+    // feasible again. flat_goal_3m --max-iter 10, lockstep, cycles falling back at a window of
+    // 0.15 / 0.12 / 0.10 / 0.08 s: fell / 1 of 75 / 2 of 77 / 0 of 78 (session 5); with the
+    // friction diamond 2 of 81 at 0.15, 0 of 74 at 0.08.
+    p.few_iterations = 10;
   }
   if (gait == scenario::Gait::Lmtr) {
     // LMTR (paper Sec. IV-B.b: 1.2 s horizons replanned at 2-3.3 Hz, 0.7 m/s). The model's tau is

@@ -51,14 +51,16 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   if (options_.scenario.gait == scenario::Gait::Stand) throw std::invalid_argument("WalkingStack: gait 'stand' plans nothing");
   // Regularize base height and attitude: without it plans sag the base by 10 cm and bend the
   // knees into the 80 N m torque limit (measured with stride_walk_debug).
-  params_.w_base_height = 10.0;
+  params_.w_base_height = preset_.w_base_height;
   params_.w_base_attitude = 10.0;
   params_.swing_path_max_vertical_acceleration = preset_.swing_max_vertical_acceleration;
+  const int max_iterations = options_.max_iterations > 0 ? options_.max_iterations : preset_.max_iterations;
+  if (max_iterations <= preset_.few_iterations) params_.duration_window = preset_.few_iterations_duration_window;
   for (const auto& [name, value] : options_.planner_params) planner::setParam(params_, name, value);
   mpc::MpcConfig cfg;
   cfg.gait = preset_.gait;
   cfg.limits.max_distance = preset_.max_speed_mps * preset_.gait.horizon;
-  cfg.solver.max_iterations = options_.max_iterations > 0 ? options_.max_iterations : preset_.max_iterations;
+  cfg.solver.max_iterations = max_iterations;
   // Lockstep: iteration caps decide (determinism); the wall limit is only a guard against
   // pathological solves (after a fall some ran for 20-80 s), far above any normal one (< 1 s).
   // Real time: the MPC runtime sets each solve's limit from its deadline.
@@ -331,6 +333,7 @@ nlohmann::json WalkingStack::summary() const {
   j["mpc_hz"] = preset_.rate_hz;
   j["horizon_s"] = preset_.gait.horizon;
   j["max_iterations"] = controller_->config().solver.max_iterations;
+  j["planner_duration_window_s"] = params_.duration_window;
   j["initializer"] = controller_->initializer().name();
   j["replans"] = c.accepted;
   j["mpc_cycles"] = c.cycles;

@@ -35,6 +35,12 @@ struct GaitPreset {
   int max_iterations = 10;
   double refresh_budget_fraction = 0.7;  // MpcRuntimeConfig's: share of a solve with in-solver refreshes
   double swing_max_vertical_acceleration = planner::PlannerParams{}.swing_path_max_vertical_acceleration;  // m/s^2
+  double w_base_height = 10.0;  // planner weight of the base height over the terrain (start to goal)
+  // At this many iterations per cycle or fewer the phase durations stay within
+  // few_iterations_duration_window of the gait timing (PlannerParams::duration_window; a
+  // --planner-param of that name still wins). 0: never.
+  int few_iterations = 0;
+  double few_iterations_duration_window = 0.08;
   // The perception's step handling (elevation::ProcessParams of the same names; defaults: off,
   // the slope cost |grad| at 0.04 m).
   double map_shadow_fill_radius_m = 0.0;

@@ -700,6 +700,10 @@ int main(int argc, char** argv) {
     j["fell"] = sim.fall().fell;
     j["fell_reason"] = sim.fall().reason;
     j["fell_time_s"] = sim.fall().fell ? nlohmann::json(sim.fall().time_s) : nlohmann::json(nullptr);
+    if (!sim.fall().contact_with.empty()) {
+      const double* p = sim.fall().contact_pos;
+      j["fell_contact"] = {{"with", sim.fall().contact_with}, {"pos", {p[0], p[1], p[2]}}};
+    }
     j["final_base"] = {{"x", st.base_pos[0]}, {"y", st.base_pos[1]}, {"z", st.base_pos[2]}, {"yaw_deg", yaw * 180 / M_PI}};
     j["distance_m"] = std::hypot(st.base_pos[0] - scenario.start.x, st.base_pos[1] - scenario.start.y);
     // How far the final base is from where the scenario wants it (null without a goal).

@@ -327,6 +327,10 @@ void Simulator::updateFall() {
     if (!ix.isFootGeom(robot_geom)) {
       const char* name = mj_id2name(m, mjOBJ_GEOM, robot_geom);
       reason = std::string("body_contact:") + (name ? name : std::to_string(robot_geom).c_str());
+      const int other = r1 ? con.geom2 : con.geom1;
+      const char* other_name = mj_id2name(m, mjOBJ_GEOM, other);
+      fall_.contact_with = other_name ? other_name : std::to_string(other);
+      for (int k = 0; k < 3; ++k) fall_.contact_pos[k] = con.pos[k];
     }
   }
   if (!reason.empty()) {

@@ -54,6 +54,9 @@ struct FallStatus {
   bool fell = false;
   std::string reason;  // "base_low" | "tilt" | "body_contact:<geom>"
   double time_s = 0.0;
+  // body_contact: where the body touched the terrain (world, m) and the terrain geom's name or id.
+  double contact_pos[3] = {0.0, 0.0, 0.0};
+  std::string contact_with;
 };
 
 class Simulator {

@@ -364,3 +364,44 @@ TEST(FlightSwing, APlanSamplesTheKeptPathUntilTouchdown) {
   EXPECT_FALSE(f.covers(1.4));
   EXPECT_FALSE(f.covers(0.99));
 }
+
+// The hind-landing guess near a 0.20 m step at x = 1 (BoxTerrain, edges smoothed over 2 cm):
+// flat ground keeps the nominal; 6 cm before the riser it moves back to >= 12 cm before it
+// (nearer than >= 6 cm past the edge); 3 cm past the edge it moves on to >= 6 cm past it; a
+// step down 4 cm ahead sends it back from the edge.
+TEST(RecedingHorizon, StepClearFootholdMovesLandingsOffRisersAndEdges) {
+  terrain::Box box;
+  box.center = Vec3(2.0, 0.0, 0.1);
+  box.size = Vec3(2.0, 4.0, 0.2);
+  const terrain::BoxTerrain step(0.0, {box});
+  const terrain::FlatTerrain flat(0.0);
+  const planner::Vec2 fwd(1.0, 0.0);
+  const mpc::StepClearance c;
+
+  const planner::Vec2 on_flat = mpc::stepClearFoothold(flat, planner::Vec2(0.94, 0.1), fwd, c);
+  EXPECT_DOUBLE_EQ(on_flat.x(), 0.94);
+  EXPECT_DOUBLE_EQ(on_flat.y(), 0.1);
+  const planner::Vec2 far = mpc::stepClearFoothold(step, planner::Vec2(0.40, 0.1), fwd, c);
+  EXPECT_DOUBLE_EQ(far.x(), 0.40);
+
+  const planner::Vec2 before = mpc::stepClearFoothold(step, planner::Vec2(0.94, 0.1), fwd, c);
+  EXPECT_LE(before.x(), 1.0 - c.riser_margin + 1e-9);
+  EXPECT_GE(before.x(), 1.0 - c.riser_margin - 0.03);
+  EXPECT_DOUBLE_EQ(before.y(), 0.1);
+
+  const planner::Vec2 on_edge = mpc::stepClearFoothold(step, planner::Vec2(1.03, 0.1), fwd, c);
+  EXPECT_GE(on_edge.x(), 1.0 + c.edge_margin - 1e-9);
+  EXPECT_LE(on_edge.x(), 1.0 + c.edge_margin + 0.04);
+
+  // Walking the other way (heading -x) off the top: 4 cm before the drop, it moves back.
+  const planner::Vec2 back(-1.0, 0.0);
+  const planner::Vec2 drop = mpc::stepClearFoothold(step, planner::Vec2(1.04, 0.1), back, c);
+  EXPECT_GE(drop.x(), 1.0 + c.edge_margin - 1e-9);
+
+  // Heading along the edge: the probe line never crosses it, nothing changes.
+  const planner::Vec2 along = mpc::stepClearFoothold(step, planner::Vec2(0.5, 0.1), planner::Vec2(0.0, 1.0), c);
+  EXPECT_DOUBLE_EQ(along.x(), 0.5);
+  // A zero heading is no direction: unchanged.
+  const planner::Vec2 none = mpc::stepClearFoothold(step, planner::Vec2(0.94, 0.1), planner::Vec2(0.0, 0.0), c);
+  EXPECT_DOUBLE_EQ(none.x(), 0.94);
+}

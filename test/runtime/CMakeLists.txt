@@ -3,3 +3,6 @@ stride_add_gtest(test_runtime_clock LABEL unit SOURCES test_clock.cpp LIBS strid
 stride_add_gtest(test_runtime_hal_no_alloc LABEL unit SOURCES test_hal_no_allocation.cpp LIBS stride_hal stride_lcm_types)
 stride_add_gtest(test_runtime_wbc_loop LABEL unit SOURCES test_wbc_loop.cpp LIBS stride_onboard_core)
 stride_add_gtest(test_runtime_wbc_loop_no_alloc LABEL unit SOURCES test_wbc_loop_no_alloc.cpp LIBS stride_onboard_core)
+if(TARGET stride_mpc_task)
+  stride_add_gtest(test_gait_presets LABEL unit SOURCES test_gait_presets.cpp LIBS stride_mpc_task)
+endif()

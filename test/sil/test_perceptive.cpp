@@ -145,11 +145,11 @@ void expectPerceptionHealthy(const PairRun& r) {
 }  // namespace
 
 // The step: the MPC plans on the perceived map (not the boxes); the map is checked against the
-// scene and the walk's figures printed. The crossing itself is not asserted: the trot does not get
-// up the step yet (issue #6 notes).
+// scene and the walk's figures printed. The crossing is asserted by
+// TrotGait.TrotPerceivingGoesUpATwentyCentimetreStepWithoutAFall (test_walk_gait), not here.
 TEST(Perceptive, StepUpIsMappedAndPlannedOn) {
-  // A fall ends the run (the trot up the step is not yet reached): on its side the robot maps the
-  // scene from poses the map is not made for, and frames without ground leave the map older.
+  // A fall would end the run: on its side the robot maps the scene from poses the map is not
+  // made for, and frames without ground leave the map older.
   const PairRun r = runPair("step_up_0.20.yaml", 6.0, "--perception on", "up_map", "--stop-on-fall");
   ASSERT_TRUE(r.ok()) << r.log;
   report("step up 0.20 m, first 6 s", r, "step_up_0.20.yaml");

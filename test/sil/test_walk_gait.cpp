@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 TEST(WalkGait, WalkReachesAGoalThreeMetresAheadAndStopsThere) {
   const SilRun r = sil("--scenario " + scenario("flat_walk_3m.yaml") + " --no-depth");
@@ -85,25 +86,27 @@ TEST(WalkGait, WalkGoesDownATwentyCentimetreStepWithoutAFall) {
 // the executed ones (the measured feet in mid-stance, tracking CSV). Since 47feab8 lockstep
 // perceiving runs repeat (the same digest twice), so each of these is one deterministic run.
 namespace {
-void expectPerceivingStepWalk(const std::string& scenario_file, const std::string& what) {
-  const std::string dir = std::string(STRIDE_BINARY_DIR) + "/test_walk_gait_" + std::to_string(getpid()) + "_" + what;
-  const SilRun r = sil("--scenario " + scenario(scenario_file) + " --gait walk --duration 28 --stop-on-fall --artifacts " + dir);
+// edges: the true edges' x (each across the whole width) the executed footholds are checked against.
+void expectPerceivingStepRun(const std::string& scenario_file, const std::string& gait, double duration,
+                             const std::vector<double>& edges, const std::string& what) {
+  const std::string dir = std::string(STRIDE_BINARY_DIR) + "/test_walk_gait_" + std::to_string(getpid()) + "_" + gait + "_" + what;
+  const SilRun r = sil("--scenario " + scenario(scenario_file) + " --gait " + gait + " --duration " + std::to_string(duration) +
+                       " --stop-on-fall --artifacts " + dir);
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto& j = r.report;
   const auto& o = j["onboard"];
   const double planned_edge =
       o["min_planned_foothold_edge_distance_m"].is_number() ? o["min_planned_foothold_edge_distance_m"].get<double>() : -1.0;
-  const double kEdgeX = 1.0;
   double executed_edge = 1e9;
   int executed = 0;
   for (const auto& p : executedFootholds(dir + "/tracking.csv")) {
-    executed_edge = std::min(executed_edge, std::abs(p[0] - kEdgeX));
+    for (const double edge_x : edges) executed_edge = std::min(executed_edge, std::abs(p[0] - edge_x));
     ++executed;
   }
-  std::printf("walk %s 0.20 m perceiving: reached %d at %s s, fell %d (%s at %s s), final %s, cycles %d replans %d fallbacks %d, "
+  std::printf("%s %s 0.20 m perceiving: reached %d at %s s, fell %d (%s at %s s), final %s, cycles %d replans %d fallbacks %d, "
               "map uses %d, map RMSE off edges %.4f m | footholds: planned %d, min distance to the edge %.3f m; executed %d, "
               "min %.3f m | solve p50 %.0f ms, wall %.0f s\n",
-              what.c_str(), j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
+              gait.c_str(), what.c_str(), j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
               j.value("fell_reason", "").c_str(), j["sim"]["fell_time_s"].dump().c_str(), j["sim"]["final_base"].dump().c_str(),
               o.value("mpc_cycles", 0), j.value("replans", 0), j.value("fallbacks", 0), o.value("map_uses", 0),
               o["map_check"].value("rmse_off_edges_m", -1.0), o.value("planned_footholds", 0), planned_edge, executed, executed_edge,
@@ -128,10 +131,26 @@ void expectPerceivingStepWalk(const std::string& scenario_file, const std::strin
 // >= 5.9 cm and executed >= 5.6 cm from the edge, 42-50 s of wall time. Not robust yet: with the
 // start moved 5, 10, 15 cm ahead it reached, with 2.5 and 20 cm it fell (8.7 s, a hind thigh;
 // 9.9 s, a hind shank on the riser).
-TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) { expectPerceivingStepWalk("step_up_0.20.yaml", "up"); }
+TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
+  expectPerceivingStepRun("step_up_0.20.yaml", "walk", 28.0, {1.0}, "up");
+}
 
 // Measured (6a9eef9): goal at 23.68 s, 8 of 215 cycles fall back, planned >= 5.1 cm and executed
 // >= 4.3 cm from the edge. Before 47feab8, when runs differed by whether tick 0's depth frame
 // was fused, it reached in 8 of 10. Not robust yet: with the start moved 5 and 10 cm ahead it fell (9.3 s, 11.4 s,
 // a hind thigh).
-TEST(WalkGait, WalkPerceivingGoesDownATwentyCentimetreStepWithoutAFall) { expectPerceivingStepWalk("step_down_0.20.yaml", "down"); }
+TEST(WalkGait, WalkPerceivingGoesDownATwentyCentimetreStepWithoutAFall) {
+  expectPerceivingStepRun("step_down_0.20.yaml", "walk", 28.0, {1.0}, "down");
+}
+
+// The trot (10 Hz, 1.2 s horizon) up the perceived step, the goal at the box's far end (x = 3, a
+// 0.20 m drop under the front feet at the goal), so both edges are checked. Measured when added:
+// goal at 10.31 s, 3 of 86 cycles fall back (20 s run), planned footholds >= 11.9 cm from an
+// edge, executed >= 3.8 cm (RF before the far edge; >= 10.7 cm from the step's). Before the
+// trot's hind landing clearance (mpc::stepClearFoothold) it fell at 5.57 s: LH's shank on the
+// riser's corner, LH landing planned 5.9 cm before the riser. Not robust: from starts moved
+// -10, 5, 15, 20 cm it fell (hind shank on the riser, a stance foot sliding, a front shank on
+// the far edge; the 20 cm start falls at 2.2 s before the step, as it did without the change).
+TEST(TrotGait, TrotPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
+  expectPerceivingStepRun("step_up_0.20.yaml", "trot", 14.0, {1.0, 3.0}, "up");
+}

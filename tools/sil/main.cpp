@@ -64,6 +64,7 @@ const char* kUsage =
     "  --realtime                    both processes free-running on the steady clock (not lockstep:\n"
     "                                no determinism, the sim's watchdog damps when commands are late)\n"
     "  --planner-param NAME=VALUE    passed to stride_onboard (repeatable)\n"
+    "  --map-param NAME=VALUE        passed to stride_onboard (repeatable)\n"
     "  --wbc-cpu N                   real time: the onboard's WBC on CPU N, its other threads off it\n"
     "  --share-wbc-cpu               with --wbc-cpu: the other threads may run there too\n"
     "  --inject-faults               publish malformed, non-finite, duplicate and out-of-order\n"
@@ -90,6 +91,7 @@ struct Args {
   std::optional<double> mpc_hz, duration, stop_commands_at, max_iter;
   std::optional<int> wbc_cpu;
   std::vector<std::string> planner_params;
+  std::vector<std::string> map_params;
   std::optional<unsigned long long> seed;
   bool no_depth = false, inject = false, realtime = false, stop_on_fall = false, share_wbc_cpu = false;
   double max_wall_s = 600;
@@ -112,6 +114,7 @@ Args parse(int argc, char** argv) {
     else if (opt == "--wbc-cpu") a.wbc_cpu = static_cast<int>(number(opt, value(), 0, 1023));
     else if (opt == "--max-iter") a.max_iter = number(opt, value(), 1, 10000);
     else if (opt == "--planner-param") a.planner_params.push_back(value());
+    else if (opt == "--map-param") a.map_params.push_back(value());
     else if (opt == "--artifacts") a.artifacts = value();
     else if (opt == "--frames") a.frames = value();
     else if (opt == "--duration") a.duration = number(opt, value(), 0.0025, 1e6);
@@ -378,6 +381,7 @@ int main(int argc, char** argv) {
   }
   if (args.mpc_hz) onboard_cmd.insert(onboard_cmd.end(), {"--mpc-hz", std::to_string(*args.mpc_hz)});
   for (const std::string& kv : args.planner_params) onboard_cmd.insert(onboard_cmd.end(), {"--planner-param", kv});
+  for (const std::string& kv : args.map_params) onboard_cmd.insert(onboard_cmd.end(), {"--map-param", kv});
   if (args.max_iter) onboard_cmd.insert(onboard_cmd.end(), {"--max-iter", std::to_string(static_cast<int>(*args.max_iter))});
   if (walking && !args.artifacts.empty()) {
     std::error_code ec;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace stride::mpc {
 
@@ -213,7 +214,45 @@ Measurement measurementAtTaskStart(const planner::Task& task, double t) {
   return m;
 }
 
-std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, const MpcPlan* prev, double t_next) {
+Vec2 stepClearFoothold(const terrain::Terrain& ter, const Vec2& nominal, const Vec2& heading, const StepClearance& c) {
+  const double n = heading.norm();
+  if (!(n > 0.0)) return nominal;
+  const Vec2 u = heading / n;
+  const int reach = static_cast<int>(std::ceil((c.max_shift + c.riser_margin) / c.probe_step));
+  // Heights along the heading through the nominal point, at probe_step spacing.
+  std::vector<double> h(static_cast<size_t>(2 * reach + 1));
+  double lo = 1e300, hi = -1e300;
+  for (int k = -reach; k <= reach; ++k) {
+    const Vec2 p = nominal + (k * c.probe_step) * u;
+    const double z = ter.height(p.x(), p.y());
+    h[static_cast<size_t>(k + reach)] = z;
+    lo = std::min(lo, z);
+    hi = std::max(hi, z);
+  }
+  if (hi - lo < c.step) return nominal;  // no step anywhere near: flat ground keeps the nominal
+  const int edge = static_cast<int>(std::lround(c.edge_margin / c.probe_step));
+  const int riser = static_cast<int>(std::lround(c.riser_margin / c.probe_step));
+  auto clear = [&](int k) {
+    const double z0 = h[static_cast<size_t>(k + reach)];
+    for (int j = -riser; j <= riser; ++j) {
+      const int q = k + j;
+      if (q < -reach || q > reach) continue;
+      const double dz = h[static_cast<size_t>(q + reach)] - z0;
+      if (std::abs(j) <= edge && std::abs(dz) > c.flat_tolerance) return false;
+      if (dz > c.step) return false;
+    }
+    return true;
+  };
+  const int max_k = static_cast<int>(std::floor(c.max_shift / c.probe_step + 1e-9));
+  for (int k = 0; k <= max_k; ++k) {
+    if (clear(k)) return nominal + (k * c.probe_step) * u;  // forward first: the robot moves that way
+    if (k > 0 && clear(-k)) return nominal - (k * c.probe_step) * u;
+  }
+  return nominal;
+}
+
+std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, const MpcPlan* prev, double t_next,
+                                   const HeuristicGuessOptions& options) {
   std::vector<double> x = init::naiveGuess(problem);
   if (!prev || !prev->solution.valid()) return x;
   const planner::ProblemLayout& L = *problem.layout();
@@ -321,7 +360,13 @@ std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, co
     if (!(t_td < L.horizon)) continue;
     const auto [r, yaw] = baseAt(0.5 * (t_td + L.horizon));
     const Eigen::Vector2d nx = Eigen::Rotation2Dd(yaw) * Eigen::Vector2d(L.model.nominal_foot[i].x(), L.model.nominal_foot[i].y());
-    const Vec3 P2(r.x() + nx.x(), r.y() + nx.y(), ter.height(r.x() + nx.x(), r.y() + nx.y()) + L.model.foot_radius);
+    const Vec2 nominal_xy(r.x() + nx.x(), r.y() + nx.y());
+    // Hind feet only: the hind knees point forwards, so a hind shank leans over a riser ahead
+    // (trot on step_up_0.20: LH landed 5.9 cm before the riser and its shank hit the corner);
+    // moving the front landings too fell sooner (a front foot dragged onto the edge).
+    const bool hind = options.hind_step_clearance && i >= 2;
+    const Vec2 xy = hind ? stepClearFoothold(ter, nominal_xy, Vec2(std::cos(yaw), std::sin(yaw)), options.clearance) : nominal_xy;
+    const Vec3 P2(xy.x(), xy.y(), ter.height(xy.x(), xy.y()) + L.model.foot_radius);
     const Vec3 P1(b[planner::foot_var::kStance1Pos], b[planner::foot_var::kStance1Pos + 1], b[planner::foot_var::kStance1Pos + 2]);
     const Vec3 apex_old(b[planner::foot_var::kApexPos], b[planner::foot_var::kApexPos + 1], b[planner::foot_var::kApexPos + 2]);
     const Vec3 P2_old(b[planner::foot_var::kStance2Pos], b[planner::foot_var::kStance2Pos + 1], b[planner::foot_var::kStance2Pos + 2]);

@@ -1,6 +1,9 @@
 // Gait presets of the walking stack (rates, horizons, contact timing, goal speed, iteration caps).
 #include "stride/runtime/walking.hpp"
 
+#include <cmath>
+#include <stdexcept>
+
 namespace stride::runtime {
 
 GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
@@ -45,6 +48,9 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     // 10 iterations fall (most refinements rejected), so do 0.45 m/s.
     p.max_speed_mps = 0.35;
     p.max_iterations = 20;
+    // Lockstep, perceiving, step_up_0.20: without it the trot fell at 5.57 s (LH shank on the
+    // riser's corner, LH landing planned 5.9 cm before it); with it the goal at 10.31 s.
+    p.hind_step_clearance = gait == scenario::Gait::Trot;
   }
   if (gait == scenario::Gait::Lmtr) {
     // LMTR (paper Sec. IV-B.b: 1.2 s horizons replanned at 2-3.3 Hz, 0.7 m/s). The model's tau is
@@ -61,6 +67,16 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
   }
   if (rate_hz > 0.0) p.rate_hz = rate_hz;
   return p;
+}
+
+void setMapParam(GaitPreset& preset, const std::string& name, double value) {
+  if (!std::isfinite(value) || value < 0.0) throw std::invalid_argument("map parameter " + name + ": must be finite and >= 0");
+  if (name == "shadow_fill_radius_m") preset.map_shadow_fill_radius_m = value;
+  else if (name == "slope_sigma_m") preset.foothold_slope_sigma_m = value;
+  else if (name == "slope_power") preset.foothold_slope_power = value;
+  else if (name == "riser_cost_weight") preset.foothold_riser_cost_weight = value;
+  else if (name == "riser_cost_falloff") preset.foothold_riser_cost_falloff = value;
+  else throw std::invalid_argument("unknown map parameter: " + name);
 }
 
 }  // namespace stride::runtime

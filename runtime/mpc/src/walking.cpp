@@ -41,11 +41,19 @@ terrain::TerrainPtr terrainOf(const scenario::Scenario& s) {
 }
 }  // namespace
 
+namespace {
+GaitPreset presetWithMapParams(const WalkingOptions& options) {
+  GaitPreset p = gaitPreset(options.scenario.gait, options.rate_hz > 0 ? options.rate_hz : options.scenario.mpc_hz.value_or(0.0));
+  for (const auto& [name, value] : options.map_params) setMapParam(p, name, value);
+  return p;
+}
+}  // namespace
+
 WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDescription& robot, RuntimeClock* clock)
     : options_(options),
       robot_(robot),
       clock_(clock),
-      preset_(gaitPreset(options.scenario.gait, options.rate_hz > 0 ? options.rate_hz : options.scenario.mpc_hz.value_or(0.0))),
+      preset_(presetWithMapParams(options)),
       model_(planner::makePlannerModel(robot)),
       terrain_(terrainOf(options.scenario)) {
   if (options_.scenario.gait == scenario::Gait::Stand) throw std::invalid_argument("WalkingStack: gait 'stand' plans nothing");
@@ -107,6 +115,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
     pc.pipeline.process.smooth_sigma_m = preset_.foothold_slope_sigma_m;
     pc.pipeline.process.slope_cost_power = preset_.foothold_slope_power;
     pc.pipeline.process.riser_cost_weight = preset_.foothold_riser_cost_weight;
+    pc.pipeline.process.riser_cost_falloff = preset_.foothold_riser_cost_falloff;
     auto pose = [this](double at, PerceptionPose* p) {
       wbc::WbcState s;
       if (options_.lockstep && !history_.waitFor(at)) return false;
@@ -152,7 +161,11 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
 WalkingStack::~WalkingStack() { stop(); }
 
 std::unique_ptr<mpc::CycleInitializer> WalkingStack::makeInitializer() const {
-  if (options_.scenario.gait != scenario::Gait::Lmtr) return std::make_unique<mpc::RecedingHeuristic>();
+  if (options_.scenario.gait != scenario::Gait::Lmtr) {
+    mpc::HeuristicGuessOptions h;
+    h.hind_step_clearance = preset_.hind_step_clearance;
+    return std::make_unique<mpc::RecedingHeuristic>(h);
+  }
   const bool terrain = !options_.scenario.boxes.empty();
   const std::string path = !options_.lmtr_model.empty() ? options_.lmtr_model
                            : terrain                    ? defaultLmtrModelPath(true)
@@ -288,7 +301,22 @@ void WalkingStack::onCycle(const mpc::CycleReport& r, const mpc::MpcPlan* plan) 
                   r.guess_from_rejected ? 1 : 0,
                   r.stats.final_inf_pr, r.stats.worst_group.c_str(), r.target_updates, moved_pos, moved_vel,
                   r.stats.status.c_str(), r.reason.c_str(), r.guess_worst_detail.c_str());
-    cycle_rows_.emplace_back(row);
+    std::string line(row);
+    // Each foot's next touchdown in the plan (s after t_next, world position); empty when the
+    // cycle was rejected or the foot does not land within the horizon.
+    for (int i = 0; i < 4; ++i) {
+      char cell[128] = ",,,,";
+      if (plan) {
+        const planner::FootSchedule fs = plan->solution.schedule(i);
+        const bool landing = fs.starts_in_swing && fs.window_start >= 0.0;
+        const double t_td = landing ? fs.window_start : fs.touchdown;
+        const auto& p = landing ? fs.stance1 : fs.stance2;
+        if (t_td >= 0.0 && t_td < plan->solution.horizon())
+          std::snprintf(cell, sizeof cell, ",%.3f,%.4f,%.4f,%.4f", t_td, p.x(), p.y(), p.z());
+      }
+      line += cell;
+    }
+    cycle_rows_.push_back(std::move(line));
   }
   for (size_t i = 0; i < r.stats.per_iteration.size(); ++i)
     solver_rows_.push_back({static_cast<double>(r.cycle), static_cast<double>(i), r.stats.per_iteration[i].cost,
@@ -318,7 +346,10 @@ void WalkingStack::stop() {
   if (!options_.cycle_csv.empty()) {
     std::ofstream out(options_.cycle_csv);
     out << "cycle,t_next,accepted,iterations,returned_iteration,init_ms,solve_ms,guess_inf_pr,guess_worst_group,guess_from_rejected,"
-           "final_inf_pr,worst_group,target_updates,target_moved_m,target_moved_mps,status,reason,guess_worst\n";
+           "final_inf_pr,worst_group,target_updates,target_moved_m,target_moved_mps,status,reason,guess_worst";
+    for (const char* foot : {"LF", "RF", "LH", "RH"})
+      out << ",td_" << foot << "_t,td_" << foot << "_x,td_" << foot << "_y,td_" << foot << "_z";
+    out << "\n";
     for (const auto& row : cycle_rows_) out << row << "\n";
   }
 }

@@ -25,6 +25,8 @@ const char* kUsage =
     "  --max-iter N                 Ipopt iterations per MPC cycle (default: walk 30, trot 20)\n"
     "  --planner-param NAME=VALUE   set a PlannerParams field after the gait's own settings (repeatable;\n"
     "                               e.g. w_base_linear_rate=0.1), for experiments\n"
+    "  --map-param NAME=VALUE       set a map field of the gait preset (repeatable; shadow_fill_radius_m,\n"
+    "                               slope_sigma_m, slope_power, riser_cost_weight, riser_cost_falloff)\n"
     "  --tracking-csv PATH          write planned vs executed base and feet (walk, trot)\n"
     "  --lmtr-model PATH            gait lmtr: the model file (default models/lmtr_{flat,terrain}_v1.lmtr)\n"
     "  --solver-csv PATH            write cost and inf_pr per iteration per MPC cycle (walk, trot)\n"
@@ -81,6 +83,7 @@ int main(int argc, char** argv) {
   double mpc_hz = 0.0;
   int max_iter = 0;
   std::vector<std::pair<std::string, double>> planner_params;
+  std::vector<std::pair<std::string, double>> map_params;
   std::string perception = "auto";
   double dropout_from = -1.0, dropout_for = 0.0;
   int mpc_cpu = -1, perception_cpu = -1;
@@ -127,6 +130,21 @@ int main(int argc, char** argv) {
       }
 #endif
       planner_params.emplace_back(kv.substr(0, eq), v);
+    }
+    else if (opt == "--map-param") {
+      const std::string kv = value();
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) usageError("--map-param needs NAME=VALUE, got '" + kv + "'");
+      const double v = number(opt, kv.substr(eq + 1), -1e9, 1e9);
+#ifdef STRIDE_HAVE_MPC
+      stride::runtime::GaitPreset probe;  // an unknown name is a usage error now
+      try {
+        stride::runtime::setMapParam(probe, kv.substr(0, eq), v);
+      } catch (const std::exception& e) {
+        usageError(std::string("--map-param: ") + e.what());
+      }
+#endif
+      map_params.emplace_back(kv.substr(0, eq), v);
     }
     else if (opt == "--tracking-csv") tracking_csv = value();
     else if (opt == "--solver-csv") solver_csv = value();
@@ -182,6 +200,7 @@ int main(int argc, char** argv) {
         o.rate_hz = mpc_hz;
         o.max_iterations = max_iter;
         o.planner_params = planner_params;
+        o.map_params = map_params;
         o.tracking_csv = tracking_csv;
         o.stop_at_goal = stop_at_goal;
         o.solver_csv = solver_csv;

@@ -36,10 +36,15 @@ class CycleInitializer {
 // Sec. III-B: the previous solution's overlap reused, the rest interpolated to the goal.
 class RecedingHeuristic final : public CycleInitializer {
  public:
+  RecedingHeuristic() = default;
+  explicit RecedingHeuristic(const HeuristicGuessOptions& options) : options_(options) {}
   const char* name() const override { return "heuristic"; }
   std::vector<double> guess(const planner::TrajectoryProblem& problem, const MpcPlan* previous, double t_next) override {
-    return heuristicGuess(problem, previous, t_next);
+    return heuristicGuess(problem, previous, t_next, options_);
   }
+
+ private:
+  HeuristicGuessOptions options_;
 };
 
 // The refinement's Ipopt settings: Ipopt's own start (bound push, adaptive barrier) from the

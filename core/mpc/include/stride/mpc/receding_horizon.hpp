@@ -134,9 +134,31 @@ planner::Task nextTask(const MpcPlan* previous, double t_next, const Measurement
                        const planner::Goal& goal, terrain::TerrainPtr terrain, const GaitConfig& gait,
                        const planner::PlannerModel& model, const planner::PlannerParams& params);
 
+// A new foothold's guess near a step: the nominal point moved along the heading to the nearest
+// place (within max_shift) whose ground along the heading is flat for edge_margin either side
+// and has no riser within riser_margin (a hind shank leans towards a riser ahead, a front shank
+// towards one behind). Unchanged where the terrain has no step near it or no such place exists.
+struct StepClearance {
+  double step = 0.05;           // m: a height change at least this large is a step
+  double flat_tolerance = 0.02; // m: ground within edge_margin varies less than this
+  double edge_margin = 0.06;    // m
+  double riser_margin = 0.12;   // m: from a riser that rises above the foothold
+  double max_shift = 0.15;      // m
+  double probe_step = 0.01;     // m
+};
+Vec2 stepClearFoothold(const terrain::Terrain& terrain, const Vec2& nominal, const Vec2& heading,
+                       const StepClearance& c = {});
+
 // The heuristic initializer (Sec. III-B): the naive periodic guess, with the base nodes that
 // overlap the previous plan taken from it and the rest interpolated to the goal.
-std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, const MpcPlan* previous, double t_next);
+// hind_step_clearance: each new hind landing's guess is moved by stepClearFoothold (the trot's;
+// the walk's map keeps feet off risers with its riser cost, and its step tests fell with this).
+struct HeuristicGuessOptions {
+  bool hind_step_clearance = false;
+  StepClearance clearance;
+};
+std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, const MpcPlan* previous, double t_next,
+                                   const HeuristicGuessOptions& options = {});
 
 // The initial-state target of a task (base and first footholds) for in-solver refreshes.
 planner::InitialStateTarget targetFor(const planner::Task& task);

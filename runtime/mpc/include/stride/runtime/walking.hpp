@@ -41,7 +41,14 @@ struct GaitPreset {
   double foothold_slope_sigma_m = 0.04;
   double foothold_slope_power = 1.0;
   double foothold_riser_cost_weight = 0.0;
+  double foothold_riser_cost_falloff = 1.25;  // ProcessParams::riser_cost_falloff's default
+  // mpc::HeuristicGuessOptions::hind_step_clearance (the heuristic initializer's hind landings).
+  bool hind_step_clearance = false;
 };
+// Sets one of the preset's map fields by its name without the prefix (shadow_fill_radius_m,
+// slope_sigma_m, slope_power, riser_cost_weight, riser_cost_falloff); unknown names and values
+// out of range throw std::invalid_argument.
+void setMapParam(GaitPreset& preset, const std::string& name, double value);
 // "walk": the paper's 1 Hz, 3 s horizon; "trot": 1.2 s horizon (paper: 2 Hz over 1 s; the
 // target here 10 Hz). The rate passed overrides the preset's (<= 0 keeps it).
 GaitPreset gaitPreset(scenario::Gait gait, double rate_hz);
@@ -57,6 +64,7 @@ struct WalkingOptions {
   double rate_hz = 0.0;          // <= 0: the gait preset's
   int max_iterations = 0;        // <= 0: the preset's
   std::vector<std::pair<std::string, double>> planner_params;  // planner::setParam after the stack's own
+  std::vector<std::pair<std::string, double>> map_params;      // setMapParam after the gait preset's
   double cold_start_lead_s = 1.2;  // real time: a plan from rest starts this long after its release
   bool stop_at_goal = true;        // false: keep trotting in place at the goal (MpcRuntimeConfig)
   std::string tracking_csv;      // planned vs executed log, written at stop() when set

@@ -1,0 +1,35 @@
+// The gait presets' map fields set by name (stride_onboard --map-param) and the trot's hind
+// landing clearance.
+#include <stride/runtime/walking.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+using namespace stride;
+
+TEST(GaitPresets, SetMapParamSetsTheNamedFieldAndRefusesBadInput) {
+  runtime::GaitPreset p = runtime::gaitPreset(scenario::Gait::Trot, 0.0);
+  runtime::setMapParam(p, "shadow_fill_radius_m", 0.1);
+  runtime::setMapParam(p, "slope_sigma_m", 0.025);
+  runtime::setMapParam(p, "slope_power", 2.0);
+  runtime::setMapParam(p, "riser_cost_weight", 30.0);
+  runtime::setMapParam(p, "riser_cost_falloff", 1.5);
+  EXPECT_DOUBLE_EQ(p.map_shadow_fill_radius_m, 0.1);
+  EXPECT_DOUBLE_EQ(p.foothold_slope_sigma_m, 0.025);
+  EXPECT_DOUBLE_EQ(p.foothold_slope_power, 2.0);
+  EXPECT_DOUBLE_EQ(p.foothold_riser_cost_weight, 30.0);
+  EXPECT_DOUBLE_EQ(p.foothold_riser_cost_falloff, 1.5);
+  EXPECT_THROW(runtime::setMapParam(p, "riser_cost", 1.0), std::invalid_argument);
+  EXPECT_THROW(runtime::setMapParam(p, "slope_power", -1.0), std::invalid_argument);
+  EXPECT_THROW(runtime::setMapParam(p, "slope_power", std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(p.foothold_slope_power, 2.0) << "a refused value leaves the field as it was";
+}
+
+TEST(GaitPresets, OnlyTheTrotMovesHindLandingsOffSteps) {
+  EXPECT_TRUE(runtime::gaitPreset(scenario::Gait::Trot, 0.0).hind_step_clearance);
+  EXPECT_FALSE(runtime::gaitPreset(scenario::Gait::Walk, 0.0).hind_step_clearance);
+  EXPECT_FALSE(runtime::gaitPreset(scenario::Gait::Lmtr, 0.0).hind_step_clearance);
+}

@@ -22,6 +22,10 @@ TEST(GaitPresets, SetMapParamSetsTheNamedFieldAndRefusesBadInput) {
   EXPECT_DOUBLE_EQ(p.foothold_slope_power, 2.0);
   EXPECT_DOUBLE_EQ(p.foothold_riser_cost_weight, 30.0);
   EXPECT_DOUBLE_EQ(p.foothold_riser_cost_falloff, 1.5);
+  runtime::setMapParam(p, "hind_riser_margin_m", 0.16);
+  runtime::setMapParam(p, "hind_edge_margin_m", 0.08);
+  EXPECT_DOUBLE_EQ(p.hind_riser_margin_m, 0.16);
+  EXPECT_DOUBLE_EQ(p.hind_edge_margin_m, 0.08);
   EXPECT_THROW(runtime::setMapParam(p, "riser_cost", 1.0), std::invalid_argument);
   EXPECT_THROW(runtime::setMapParam(p, "slope_power", -1.0), std::invalid_argument);
   EXPECT_THROW(runtime::setMapParam(p, "slope_power", std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);

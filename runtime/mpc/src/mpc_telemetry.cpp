@@ -109,6 +109,24 @@ void TrackingLog::record(double t, const wbc::WbcState& s, const wbc::WbcReferen
   rows_.push_back(r);
 }
 
+std::vector<Eigen::Vector3d> TrackingLog::midStanceFeet() const {
+  std::vector<Eigen::Vector3d> out;
+  for (int foot = 0; foot < 4; ++foot) {
+    size_t start = 0;
+    bool in_stance = false;
+    for (size_t k = 0; k <= rows_.size(); ++k) {
+      const bool stance = k < rows_.size() && rows_[k].plan_in_force && (rows_[k].contact_ref & (1u << foot));
+      if (stance && !in_stance) start = k;
+      if (!stance && in_stance && k - start >= 5) {
+        const float* m = rows_[(start + k) / 2].foot_meas + 3 * foot;
+        out.emplace_back(m[0], m[1], m[2]);
+      }
+      in_stance = stance;
+    }
+  }
+  return out;
+}
+
 bool TrackingLog::writeCsv(const std::string& path) const {
   std::ofstream out(path);
   if (!out) return false;

@@ -164,6 +164,8 @@ std::unique_ptr<mpc::CycleInitializer> WalkingStack::makeInitializer() const {
   if (options_.scenario.gait != scenario::Gait::Lmtr) {
     mpc::HeuristicGuessOptions h;
     h.hind_step_clearance = preset_.hind_step_clearance;
+    h.clearance.riser_margin = preset_.hind_riser_margin_m;
+    h.clearance.edge_margin = preset_.hind_edge_margin_m;
     return std::make_unique<mpc::RecedingHeuristic>(h);
   }
   const bool terrain = !options_.scenario.boxes.empty();
@@ -395,6 +397,12 @@ nlohmann::json WalkingStack::summary() const {
     for (const auto& f : planned_footholds_) closest = std::min(closest, truth.distanceToEdge(f[0], f[1]));
     j["planned_footholds"] = planned_footholds_.size();
     j["min_planned_foothold_edge_distance_m"] = planned_footholds_.empty() ? nlohmann::json(nullptr) : nlohmann::json(closest);
+    // Executed: the measured feet in mid-stance (as test_walk_gait reads them from the CSV).
+    const std::vector<Eigen::Vector3d> executed = tracking_->midStanceFeet();
+    double closest_executed = 1e300;
+    for (const auto& f : executed) closest_executed = std::min(closest_executed, truth.distanceToEdge(f.x(), f.y()));
+    j["executed_footholds"] = executed.size();
+    j["min_executed_foothold_edge_distance_m"] = executed.empty() ? nlohmann::json(nullptr) : nlohmann::json(closest_executed);
   }
 #endif
   return j;

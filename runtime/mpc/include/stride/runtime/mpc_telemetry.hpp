@@ -31,6 +31,9 @@ class TrackingLog {
               bool plan_in_force) noexcept;
   bool writeCsv(const std::string& path) const;
   size_t size() const { return rows_.size(); }
+  // The executed footholds: each foot's measured position in the middle of each planned stance
+  // (plan in force, at least 5 rows long). Read after recording has stopped.
+  std::vector<Eigen::Vector3d> midStanceFeet() const;
 
  private:
   std::vector<Row> rows_;

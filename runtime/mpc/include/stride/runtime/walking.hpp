@@ -44,10 +44,13 @@ struct GaitPreset {
   double foothold_riser_cost_falloff = 1.25;  // ProcessParams::riser_cost_falloff's default
   // mpc::HeuristicGuessOptions::hind_step_clearance (the heuristic initializer's hind landings).
   bool hind_step_clearance = false;
+  double hind_riser_margin_m = mpc::StepClearance{}.riser_margin;  // its riser and edge margins
+  double hind_edge_margin_m = mpc::StepClearance{}.edge_margin;
 };
-// Sets one of the preset's map fields by its name without the prefix (shadow_fill_radius_m,
-// slope_sigma_m, slope_power, riser_cost_weight, riser_cost_falloff); unknown names and values
-// out of range throw std::invalid_argument.
+// Sets one of the preset's map and foothold fields by its name without the prefix
+// (shadow_fill_radius_m, slope_sigma_m, slope_power, riser_cost_weight, riser_cost_falloff,
+// hind_riser_margin_m, hind_edge_margin_m); unknown names and values out of range throw
+// std::invalid_argument.
 void setMapParam(GaitPreset& preset, const std::string& name, double value);
 // "walk": the paper's 1 Hz, 3 s horizon; "trot": 1.2 s horizon (paper: 2 Hz over 1 s; the
 // target here 10 Hz). The rate passed overrides the preset's (<= 0 keeps it).

@@ -26,6 +26,9 @@ TEST(GaitPresets, SetMapParamSetsTheNamedFieldAndRefusesBadInput) {
   runtime::setMapParam(p, "hind_edge_margin_m", 0.08);
   EXPECT_DOUBLE_EQ(p.hind_riser_margin_m, 0.16);
   EXPECT_DOUBLE_EQ(p.hind_edge_margin_m, 0.08);
+  EXPECT_DOUBLE_EQ(p.range_of_motion_raise_m, 0.0) << "off unless asked for";
+  runtime::setMapParam(p, "range_of_motion_raise_m", 0.07);
+  EXPECT_DOUBLE_EQ(p.range_of_motion_raise_m, 0.07);
   EXPECT_THROW(runtime::setMapParam(p, "riser_cost", 1.0), std::invalid_argument);
   EXPECT_THROW(runtime::setMapParam(p, "slope_power", -1.0), std::invalid_argument);
   EXPECT_THROW(runtime::setMapParam(p, "slope_power", std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);

@@ -88,10 +88,10 @@ TEST(WalkGait, WalkGoesDownATwentyCentimetreStepWithoutAFall) {
 namespace {
 // edges: the true edges' x (each across the whole width) the executed footholds are checked against.
 void expectPerceivingStepRun(const std::string& scenario_file, const std::string& gait, double duration,
-                             const std::vector<double>& edges, const std::string& what) {
+                             const std::vector<double>& edges, const std::string& what, const std::string& extra = "") {
   const std::string dir = std::string(STRIDE_BINARY_DIR) + "/test_walk_gait_" + std::to_string(getpid()) + "_" + gait + "_" + what;
   const SilRun r = sil("--scenario " + scenario(scenario_file) + " --gait " + gait + " --duration " + std::to_string(duration) +
-                       " --stop-on-fall --artifacts " + dir);
+                       " --stop-on-fall --artifacts " + dir + extra);
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto& j = r.report;
   const auto& o = j["onboard"];
@@ -153,4 +153,20 @@ TEST(WalkGait, WalkPerceivingGoesDownATwentyCentimetreStepWithoutAFall) {
 // the far edge; the 20 cm start falls at 2.2 s before the step, as it did without the change).
 TEST(TrotGait, TrotPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
   expectPerceivingStepRun("step_up_0.20.yaml", "trot", 14.0, {1.0, 3.0}, "up");
+}
+
+// The trot down the perceived step, with two settings that are not the trot's defaults (with
+// the defaults it falls at 4.76 s: the planned footholds 2.4 cm from the true edge, since the
+// unseen strip past the edge takes the top's height; a front foot touching down in the air
+// because the range-of-motion box let it plan 0.73 m below its hip, 0.10 m beyond the leg's
+// reach; the base then dropped from 0.66 to 0.40 m and the RH shank hit the edge):
+// shadow_fill_radius_m 0.10 (the walk's) and the range of motion raised 7 cm. Measured when
+// added: goal at 8.29 s, 1 of 67 cycles fall back, planned footholds >= 7.5 cm and executed
+// >= 7.7 cm from the edge. A knife edge, not robust: raised 5 or 6 cm it falls at 6.5-6.6 s
+// (a thigh on the ground after the step), from starts moved 5 and -10 cm it falls at 3.6 and
+// 4.4 s (LF thigh on the edge; 10 cm reaches). Not the defaults: with them the trot up fell
+// at 5.13 s (RF shank on the step's top).
+TEST(TrotGait, TrotPerceivingGoesDownATwentyCentimetreStepWithShadowFillAndRaisedRangeOfMotion) {
+  expectPerceivingStepRun("step_down_0.20.yaml", "trot", 14.0, {1.0}, "down",
+                          " --map-param shadow_fill_radius_m=0.1 --map-param range_of_motion_raise_m=0.07");
 }

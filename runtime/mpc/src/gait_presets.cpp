@@ -78,6 +78,7 @@ void setMapParam(GaitPreset& preset, const std::string& name, double value) {
   else if (name == "riser_cost_falloff") preset.foothold_riser_cost_falloff = value;
   else if (name == "hind_riser_margin_m") preset.hind_riser_margin_m = value;
   else if (name == "hind_edge_margin_m") preset.hind_edge_margin_m = value;
+  else if (name == "range_of_motion_raise_m") preset.range_of_motion_raise_m = value;
   else throw std::invalid_argument("unknown map parameter: " + name);
 }
 

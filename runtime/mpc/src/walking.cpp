@@ -42,6 +42,13 @@ terrain::TerrainPtr terrainOf(const scenario::Scenario& s) {
 }  // namespace
 
 namespace {
+planner::PlannerModel plannerModelFor(const robot::RobotDescription& robot, const GaitPreset& preset) {
+  planner::PlannerModel m = planner::makePlannerModel(robot);
+  // Only the range-of-motion rows use the nominal foot's height.
+  for (auto& f : m.nominal_foot) f.z() += preset.range_of_motion_raise_m;
+  return m;
+}
+
 GaitPreset presetWithMapParams(const WalkingOptions& options) {
   GaitPreset p = gaitPreset(options.scenario.gait, options.rate_hz > 0 ? options.rate_hz : options.scenario.mpc_hz.value_or(0.0));
   for (const auto& [name, value] : options.map_params) setMapParam(p, name, value);
@@ -54,7 +61,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
       robot_(robot),
       clock_(clock),
       preset_(presetWithMapParams(options)),
-      model_(planner::makePlannerModel(robot)),
+      model_(plannerModelFor(robot, preset_)),
       terrain_(terrainOf(options.scenario)) {
   if (options_.scenario.gait == scenario::Gait::Stand) throw std::invalid_argument("WalkingStack: gait 'stand' plans nothing");
   // Regularize base height and attitude: without it plans sag the base by 10 cm and bend the

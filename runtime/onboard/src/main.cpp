@@ -27,7 +27,7 @@ const char* kUsage =
     "                               e.g. w_base_linear_rate=0.1), for experiments\n"
     "  --map-param NAME=VALUE       set a map field of the gait preset (repeatable; shadow_fill_radius_m,\n"
     "                               slope_sigma_m, slope_power, riser_cost_weight, riser_cost_falloff,\n"
-    "                               hind_riser_margin_m, hind_edge_margin_m)\n"
+    "                               hind_riser_margin_m, hind_edge_margin_m, range_of_motion_raise_m)\n"
     "  --tracking-csv PATH          write planned vs executed base and feet (walk, trot)\n"
     "  --lmtr-model PATH            gait lmtr: the model file (default models/lmtr_{flat,terrain}_v1.lmtr)\n"
     "  --solver-csv PATH            write cost and inf_pr per iteration per MPC cycle (walk, trot)\n"

@@ -46,10 +46,14 @@ struct GaitPreset {
   bool hind_step_clearance = false;
   double hind_riser_margin_m = mpc::StepClearance{}.riser_margin;  // its riser and edge margins
   double hind_edge_margin_m = mpc::StepClearance{}.edge_margin;
+  // The planner's range-of-motion box raised by this much (its centre, the nominal foot, higher
+  // in the base frame): it reaches less far down, where the box let a front foot plan 0.73 m
+  // below its hip (the leg reaches 0.63 m) and land in the air on a step down.
+  double range_of_motion_raise_m = 0.0;
 };
 // Sets one of the preset's map and foothold fields by its name without the prefix
 // (shadow_fill_radius_m, slope_sigma_m, slope_power, riser_cost_weight, riser_cost_falloff,
-// hind_riser_margin_m, hind_edge_margin_m); unknown names and values out of range throw
+// hind_riser_margin_m, hind_edge_margin_m, range_of_motion_raise_m); unknown names and values out of range throw
 // std::invalid_argument.
 void setMapParam(GaitPreset& preset, const std::string& name, double value);
 // "walk": the paper's 1 Hz, 3 s horizon; "trot": 1.2 s horizon (paper: 2 Hz over 1 s; the

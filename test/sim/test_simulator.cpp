@@ -202,6 +202,13 @@ TEST(Simulator, WithoutCommandsTheRobotCollapsesAndTheFallIsDetected) {
   EXPECT_GT(sim.fall().time_s, 0.05);
   EXPECT_TRUE(sim.fall().reason == "base_low" || sim.fall().reason.rfind("body_contact:", 0) == 0)
       << sim.fall().reason;
+  if (sim.fall().reason.rfind("body_contact:", 0) == 0) {
+    // Where and what the body touched: the flat scene's ground, at its surface.
+    EXPECT_FALSE(sim.fall().contact_with.empty());
+    EXPECT_NEAR(sim.fall().contact_pos[2], 0.0, 0.02);
+  } else {
+    EXPECT_TRUE(sim.fall().contact_with.empty());
+  }
 }
 
 TEST(Simulator, TiltIsAFall) {

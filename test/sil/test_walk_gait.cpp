@@ -156,10 +156,12 @@ TEST(TrotGait, TrotPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
 }
 
 // The trot down the perceived step, with two settings that are not the trot's defaults (with
-// the defaults it falls at 4.76 s: the planned footholds 2.4 cm from the true edge, since the
-// unseen strip past the edge takes the top's height; a front foot touching down in the air
-// because the range-of-motion box let it plan 0.73 m below its hip, 0.10 m beyond the leg's
-// reach; the base then dropped from 0.66 to 0.40 m and the RH shank hit the edge):
+// the defaults it falls at 4.76 s: planned footholds come within 2.4 cm of the true edge, since
+// the unseen strip past the edge takes the top's height; LF, landed on the lower level at 4.47 s
+// with its hip-to-foot distance at the leg's full 0.63 m, slid 11 cm forward and 3 cm up, RH
+// on the top slid 12 cm back, the base dropped from 0.66 to 0.40 m and the RH shank hit the
+// edge. With the shadow fill alone LF touched down 6 cm in the air at 4.08 s, its touchdown
+// planned 0.73 m from its hip: the range-of-motion box reaches 0.10 m below the leg):
 // shadow_fill_radius_m 0.10 (the walk's) and the range of motion raised 7 cm. Measured when
 // added: goal at 8.29 s, 1 of 67 cycles fall back, planned footholds >= 7.5 cm and executed
 // >= 7.7 cm from the edge. A knife edge, not robust: raised 5 or 6 cm it falls at 6.5-6.6 s

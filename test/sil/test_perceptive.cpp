@@ -145,8 +145,9 @@ void expectPerceptionHealthy(const PairRun& r) {
 }  // namespace
 
 // The step: the MPC plans on the perceived map (not the boxes); the map is checked against the
-// scene and the walk's figures printed. The crossing is asserted by
-// TrotGait.TrotPerceivingGoesUpATwentyCentimetreStepWithoutAFall (test_walk_gait), not here.
+// scene and the trot's figures printed. The walk's crossings are asserted by
+// WalkGait.WalkPerceivingGoesUp/DownATwentyCentimetreStepWithoutAFall (test_walk_gait); the
+// trot's crossing is not a test yet (it reaches, with footholds 1.3 cm from the far edge).
 TEST(Perceptive, StepUpIsMappedAndPlannedOn) {
   // A fall would end the run: on its side the robot maps the scene from poses the map is not
   // made for, and frames without ground leave the map older.

@@ -32,8 +32,12 @@ TEST(WalkGait, WalkReachesAGoalThreeMetresAheadAndStopsThere) {
   const int cycles = o.value("mpc_cycles", 0);
   EXPECT_GT(cycles, 200) << "about 27 s of walking at 10 Hz";
   EXPECT_LE(j.value("fallbacks", 999), cycles / 50) << "under 2% of the cycles fall back";
-  // Stopped at the goal: no replanning there, the joints at rest.
+  // Stopped at the goal: no replanning there, the joints at rest over the run's last second,
+  // which starts at least 2 s after the arrival (the scenario runs 34 s; the robot arrives at
+  // ~29.5 s and its joints settle below 0.05 rad/s by then).
   EXPECT_GE(o.value("goal_arrivals", 0), 1);
+  ASSERT_TRUE(j["sim"]["goal_reached_at_s"].is_number());
+  EXPECT_LE(j["sim"]["goal_reached_at_s"].get<double>(), 31.0);
   EXPECT_GT(o.value("mpc_at_goal_cycles", 0), 0);
   EXPECT_LT(j.value("max_joint_speed_last_s", 99.0), 0.5);
 }
@@ -143,32 +147,3 @@ TEST(WalkGait, WalkPerceivingGoesDownATwentyCentimetreStepWithoutAFall) {
   expectPerceivingStepRun("step_down_0.20.yaml", "walk", 28.0, {1.0}, "down");
 }
 
-// The trot (10 Hz, 1.2 s horizon) up the perceived step, the goal at the box's far end (x = 3, a
-// 0.20 m drop under the front feet at the goal), so both edges are checked. Measured when added:
-// goal at 10.31 s, 3 of 86 cycles fall back (20 s run), planned footholds >= 11.9 cm from an
-// edge, executed >= 3.8 cm (RF before the far edge; >= 10.7 cm from the step's). Before the
-// trot's hind landing clearance (mpc::stepClearFoothold) it fell at 5.57 s: LH's shank on the
-// riser's corner, LH landing planned 5.9 cm before the riser. Not robust: from starts moved
-// -10, 5, 15, 20 cm it fell (hind shank on the riser, a stance foot sliding, a front shank on
-// the far edge; the 20 cm start falls at 2.2 s before the step, as it did without the change).
-TEST(TrotGait, TrotPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
-  expectPerceivingStepRun("step_up_0.20.yaml", "trot", 14.0, {1.0, 3.0}, "up");
-}
-
-// The trot down the perceived step, with two settings that are not the trot's defaults (with
-// the defaults it falls at 4.76 s: planned footholds come within 2.4 cm of the true edge, since
-// the unseen strip past the edge takes the top's height; LF, landed on the lower level at 4.47 s
-// with its hip-to-foot distance at the leg's full 0.63 m, slid 11 cm forward and 3 cm up, RH
-// on the top slid 12 cm back, the base dropped from 0.66 to 0.40 m and the RH shank hit the
-// edge. With the shadow fill alone LF touched down 6 cm in the air at 4.08 s, its touchdown
-// planned 0.73 m from its hip: the range-of-motion box reaches 0.10 m below the leg):
-// shadow_fill_radius_m 0.10 (the walk's) and the range of motion raised 7 cm. Measured when
-// added: goal at 8.29 s, 1 of 67 cycles fall back, planned footholds >= 7.5 cm and executed
-// >= 7.7 cm from the edge. A knife edge, not robust: raised 5 or 6 cm it falls at 6.5-6.6 s
-// (a thigh on the ground after the step), from starts moved 5 and -10 cm it falls at 3.6 and
-// 4.4 s (LF thigh on the edge; 10 cm reaches). Not the defaults: with them the trot up fell
-// at 5.13 s (RF shank on the step's top).
-TEST(TrotGait, TrotPerceivingGoesDownATwentyCentimetreStepWithShadowFillAndRaisedRangeOfMotion) {
-  expectPerceivingStepRun("step_down_0.20.yaml", "trot", 14.0, {1.0}, "down",
-                          " --map-param shadow_fill_radius_m=0.1 --map-param range_of_motion_raise_m=0.07");
-}

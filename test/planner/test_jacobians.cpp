@@ -264,17 +264,22 @@ TEST(PlannerSwingPath, RowsMatchFiniteDifferencesOnARampAndAreAbsentOnFlatGround
   }
   EXPECT_EQ(flat_rows, 0) << "flat ground needs no swing path rows";
 
+  // Up: the front feet swing onto the box, their shanks trailing over lower ground (no shank
+  // rows). Down: the robot stands on a 0.20 m platform whose edge (ramped over 0.1 m) lies ahead, the front feet
+  // step down and their shanks trail over the edge (shank rows, swing_path.hpp).
+  for (const bool down : {false, true}) {
   auto tf = test::loadCase("trot_step_up_box");
   terrain::Box box;
-  box.center = Eigen::Vector3d(1.3, 0.0, 0.05);
-  box.size = Eigen::Vector3d(1.4, 2.0, 0.10);
-  tf.task.terrain = std::make_shared<terrain::BoxTerrain>(0.0, std::vector<terrain::Box>{box}, 0.3);
+  box.center = down ? Eigen::Vector3d(-0.5, 0.0, -0.10) : Eigen::Vector3d(1.3, 0.0, 0.05);
+  box.size = down ? Eigen::Vector3d(2.2, 2.0, 0.20) : Eigen::Vector3d(1.4, 2.0, 0.10);
+  tf.task.terrain = std::make_shared<terrain::BoxTerrain>(down ? -0.20 : 0.0, std::vector<terrain::Box>{box}, down ? 0.1 : 0.3);
   const TrajectoryProblem p(test::robotModel(), allCosts(), tf.task);
   const RowGroup* rows = nullptr;
   for (const auto& g : p.rowGroups())
     if (g.name == "swing_path") rows = &g;
   ASSERT_NE(rows, nullptr);
-  EXPECT_EQ(rows->count, 2 * (11 + 10)) << "the two front feet swing towards the box, the hind feet stay on flat ground";
+  EXPECT_EQ(rows->count, down ? 2 * (11 + 10) : 2 * 11)
+      << "the two front feet swing over the edge (down: with shank rows), the hind feet stay on flat ground";
   std::mt19937 rng(5);
   std::normal_distribution<double> n01(0.0, 1.0);
   for (int trial = 0; trial < 3; ++trial) {
@@ -310,8 +315,9 @@ TEST(PlannerSwingPath, RowsMatchFiniteDifferencesOnARampAndAreAbsentOnFlatGround
       }
     }
     EXPECT_GT(largest, 1e-2) << "the ramp gives the rows curvature";
-    EXPECT_LE(worst, 1e-5);
-    EXPECT_LE(outside, 1e-6);
+    EXPECT_LE(worst, 1e-5) << (down ? "down" : "up");
+    EXPECT_LE(outside, 1e-6) << (down ? "down" : "up");
+  }
   }
 }
 

@@ -53,7 +53,9 @@ class SwingPathRows {
   static constexpr std::array<double, 2> kShankFootholdFractions{0.3, 0.6};
   static constexpr double kShankPathFraction = 0.45;
   static constexpr int kShankRows = static_cast<int>(kShankFootholdFractions.size()) + kPathRows;
-  int rowsPerFoot() const { return kPathRows + 3 + (shank_ ? kShankRows : 0); }  // + apex height, + 2 accelerations
+  // + apex height, + 2 accelerations, + the shank's where a shank could meet the terrain.
+  int rowsPerFoot(int foot) const { return kPathRows + 3 + (shank(foot) ? kShankRows : 0); }
+  bool shank(int foot) const { return shank_active_[static_cast<size_t>(foot)]; }
 
  private:
   std::array<bool, kNumFeet> active_{};
@@ -63,7 +65,9 @@ class SwingPathRows {
   double clearance_ = 0.0;    // samples' lower bound
   double max_apex_ = 0.0;     // apex row's upper bound
   double max_acc_ = 0.0;      // vertical acceleration bound
-  bool shank_ = false;        // shank rows on
+  // Shank rows for a foot: on, and somewhere in its swing region a foot standing on the terrain
+  // would have a shank point (kShankFootholdFractions or the knee) below the widened terrain.
+  std::array<bool, kNumFeet> shank_active_{};
   double shank_widen_ = 0.0;  // terrain widening for the shank points: shank radius + margin
   double shank_radius_ = 0.0;
   std::array<Vec3, kNumFeet> knee_offset_{};  // foot to knee, world

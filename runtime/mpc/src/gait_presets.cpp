@@ -58,6 +58,14 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     p.gait.timing.cycle_factor = 1.0 / 3.0;
     p.max_speed_mps = 0.7;
     p.max_iterations = 30;
+    // The base 8 cm below the nominal standing height. At the nominal height the LMTR trot's legs
+    // went near straight from 0.4 m/s (the WBC's knee guard active 490 ticks before a fall at
+    // 5.6 s on flat_lmtr_4m; the heuristic trot: 0), a stance foot lifted and the next slipped.
+    // Measured with stride_sil flat_lmtr_4m --no-depth, sensor seeds 1/2/3: falls at 5.57/5.59/
+    // 6.74 s after 1.32/1.24/1.71 m at offset 0; at -0.08 seed 1 reaches the goal at 10.1 s
+    // (0.84 m/s over 0.4 s, knee guard 22 ticks), seeds 2/3 fall at 8.96/8.76 s after 3.14/3.39 m.
+    // -0.03..-0.07 fell at 6.6-9.8 s, -0.10 at 5.6 s.
+    p.base_height_offset_m = -0.08;
   }
   if (rate_hz > 0.0) p.rate_hz = rate_hz;
   return p;

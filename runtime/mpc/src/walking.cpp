@@ -49,6 +49,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
       model_(planner::makePlannerModel(robot)),
       terrain_(terrainOf(options.scenario)) {
   if (options_.scenario.gait == scenario::Gait::Stand) throw std::invalid_argument("WalkingStack: gait 'stand' plans nothing");
+  model_.nominal_height += preset_.base_height_offset_m;
   // Regularize base height and attitude: without it plans sag the base by 10 cm and bend the
   // knees into the 80 N m torque limit (measured with stride_walk_debug).
   params_.w_base_height = 10.0;

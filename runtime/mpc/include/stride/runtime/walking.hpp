@@ -35,6 +35,9 @@ struct GaitPreset {
   int max_iterations = 10;
   double refresh_budget_fraction = 0.7;  // MpcRuntimeConfig's: share of a solve with in-solver refreshes
   double swing_max_vertical_acceleration = planner::PlannerParams{}.swing_path_max_vertical_acceleration;  // m/s^2
+  // Added to the planner model's nominal CoM height: the base height the plans are pulled to
+  // (w_base_height) and the naive guess's. 0: the robot's nominal standing height.
+  double base_height_offset_m = 0.0;
   // The perception's step handling (elevation::ProcessParams of the same names; defaults: off,
   // the slope cost |grad| at 0.04 m).
   double map_shadow_fill_radius_m = 0.0;

@@ -41,6 +41,9 @@ struct GaitPreset {
   // --planner-param of that name still wins). 0: never.
   int few_iterations = 0;
   double few_iterations_duration_window = 0.08;
+  // Added to the planner model's nominal CoM height: the base height the plans are pulled to
+  // (w_base_height) and the naive guess's. 0: the robot's nominal standing height.
+  double base_height_offset_m = 0.0;
   // The perception's step handling (elevation::ProcessParams of the same names; defaults: off,
   // the slope cost |grad| at 0.04 m).
   double map_shadow_fill_radius_m = 0.0;

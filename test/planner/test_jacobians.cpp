@@ -264,22 +264,23 @@ TEST(PlannerSwingPath, RowsMatchFiniteDifferencesOnARampAndAreAbsentOnFlatGround
   }
   EXPECT_EQ(flat_rows, 0) << "flat ground needs no swing path rows";
 
-  // Up: the front feet swing onto the box, their shanks trailing over lower ground (no shank
-  // rows). Down: the robot stands on a 0.20 m platform whose edge (ramped over 0.1 m) lies ahead, the front feet
-  // step down and their shanks trail over the edge (shank rows, swing_path.hpp).
+  // Up: the front feet swing onto the box, their shanks trailing over lower ground. Down: the
+  // robot stands on a 0.20 m platform whose edge (ramped over 0.1 m) lies ahead, the front
+  // feet step down and their shanks trail over the edge.
   for (const bool down : {false, true}) {
   auto tf = test::loadCase("trot_step_up_box");
   terrain::Box box;
   box.center = down ? Eigen::Vector3d(-0.5, 0.0, -0.10) : Eigen::Vector3d(1.3, 0.0, 0.05);
   box.size = down ? Eigen::Vector3d(2.2, 2.0, 0.20) : Eigen::Vector3d(1.4, 2.0, 0.10);
   tf.task.terrain = std::make_shared<terrain::BoxTerrain>(down ? -0.20 : 0.0, std::vector<terrain::Box>{box}, down ? 0.1 : 0.3);
-  const TrajectoryProblem p(test::robotModel(), allCosts(), tf.task);
+  PlannerParams params = allCosts();
+  params.shank_rows = true;
+  const TrajectoryProblem p(test::robotModel(), params, tf.task);
   const RowGroup* rows = nullptr;
   for (const auto& g : p.rowGroups())
     if (g.name == "swing_path") rows = &g;
   ASSERT_NE(rows, nullptr);
-  EXPECT_EQ(rows->count, down ? 2 * (11 + 10) : 2 * 11)
-      << "the two front feet swing over the edge (down: with shank rows), the hind feet stay on flat ground";
+  EXPECT_EQ(rows->count, 2 * (11 + 10)) << "the two front feet swing over the edge (path and shank rows), the hind feet stay on flat ground";
   std::mt19937 rng(5);
   std::normal_distribution<double> n01(0.0, 1.0);
   for (int trial = 0; trial < 3; ++trial) {
@@ -319,6 +320,22 @@ TEST(PlannerSwingPath, RowsMatchFiniteDifferencesOnARampAndAreAbsentOnFlatGround
     EXPECT_LE(outside, 1e-6) << (down ? "down" : "up");
   }
   }
+}
+
+// Parameters by name (stride_plan --param, stride_onboard --planner-param).
+TEST(PlannerParams, SetByNameTakesKnownNamesAndRejectsBadInput) {
+  PlannerParams p;
+  setParam(p, "duration_window", 0.08);
+  EXPECT_EQ(p.duration_window, 0.08);
+  EXPECT_FALSE(p.shank_rows);
+  setParam(p, "shank_rows", 1.0);
+  EXPECT_TRUE(p.shank_rows);
+  setParam(p, "shank_rows", 0.0);
+  EXPECT_FALSE(p.shank_rows);
+  EXPECT_THROW(setParam(p, "shank_rows", 0.5), std::invalid_argument);
+  EXPECT_THROW(setParam(p, "no_such_parameter", 1.0), std::invalid_argument);
+  EXPECT_THROW(setParam(p, "duration_window", std::nan("")), std::invalid_argument);
+  EXPECT_EQ(p.duration_window, 0.08) << "a rejected value leaves the parameter as it was";
 }
 
 // Allocation counter for the evaluation-without-allocation check below (global new/delete

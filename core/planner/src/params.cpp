@@ -27,6 +27,11 @@ void setParam(PlannerParams& p, const std::string& name, double v) {
                           {"w_base_height", &p.w_base_height}, {"w_base_attitude", &p.w_base_attitude},
                           {"w_foothold_nominal", &p.w_foothold_nominal}, {"lift_off_margin", &p.lift_off_margin},
                           {"max_apex_height", &p.max_apex_height}, {"max_pitch_roll", &p.max_pitch_roll}};
+  if (name == "shank_rows") {
+    if (v != 0.0 && v != 1.0) throw std::invalid_argument("planner parameter shank_rows: 0 or 1, not " + std::to_string(v));
+    p.shank_rows = v == 1.0;
+    return;
+  }
   for (const auto& f : fields)
     if (name == f.name) {
       *f.ptr = v;

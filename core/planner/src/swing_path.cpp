@@ -117,7 +117,7 @@ void SwingPathRows::build(const ProblemLayout& L, const Task& task, const std::a
   clearance_ = p.swing_clearance;
   max_apex_ = p.max_apex_height;
   max_acc_ = p.swing_path_max_vertical_acceleration;
-  const bool shank_on = p.shank_knee_offset_z > 0.0;
+  const bool shank_on = p.shank_rows && p.shank_knee_offset_z > 0.0;
   shank_radius_ = p.shank_radius;
   shank_widen_ = p.shank_radius + p.swing_path_margin;
   const double yaw = task.start.euler.z();
@@ -133,24 +133,15 @@ void SwingPathRows::build(const ProblemLayout& L, const Task& task, const std::a
     const Vec2 to = goal_footholds[static_cast<size_t>(i)];
     const Vec2 lo = from.cwiseMin(to).array() - kReach, hi = from.cwiseMax(to).array() + kReach;
     double hmin = std::numeric_limits<double>::infinity(), hmax = -hmin;
-    bool shank_meets = false;
-    const Vec3& knee = knee_offset_[static_cast<size_t>(i)];
     const int nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / kScanStep)), ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / kScanStep));
     for (int a = 0; a <= nx; ++a)
       for (int c = 0; c <= ny; ++c) {
-        const double qx = lo.x() + a * kScanStep, qy = lo.y() + c * kScanStep;
-        const double h = L.terrain->clearanceSample(qx, qy, widen_).height;
+        const double h = L.terrain->clearanceSample(lo.x() + a * kScanStep, lo.y() + c * kScanStep, widen_).height;
         hmin = std::min(hmin, h);
         hmax = std::max(hmax, h);
-        if (!shank_on || shank_meets) continue;
-        const double foot_z = L.terrain->sample(qx, qy).height + radius_;
-        for (double lam : {kShankFootholdFractions[0], kShankFootholdFractions[1], 1.0}) {
-          const double hk = L.terrain->clearanceSample(qx + lam * knee.x(), qy + lam * knee.y(), shank_widen_).height;
-          if (hk + shank_radius_ + clearance_ > foot_z + lam * knee.z()) shank_meets = true;
-        }
       }
     active_[static_cast<size_t>(i)] = hmax - hmin > p.swing_path_activation;
-    shank_active_[static_cast<size_t>(i)] = active(i) && shank_meets;
+    shank_active_[static_cast<size_t>(i)] = active(i) && shank_on;
     if (active(i)) num_rows_ += rowsPerFoot(i);
   }
 }

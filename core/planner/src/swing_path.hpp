@@ -53,7 +53,7 @@ class SwingPathRows {
   static constexpr std::array<double, 2> kShankFootholdFractions{0.3, 0.6};
   static constexpr double kShankPathFraction = 0.45;
   static constexpr int kShankRows = static_cast<int>(kShankFootholdFractions.size()) + kPathRows;
-  // + apex height, + 2 accelerations, + the shank's where a shank could meet the terrain.
+  // + apex height, + 2 accelerations, + the shank's when on.
   int rowsPerFoot(int foot) const { return kPathRows + 3 + (shank(foot) ? kShankRows : 0); }
   bool shank(int foot) const { return shank_active_[static_cast<size_t>(foot)]; }
 
@@ -65,9 +65,7 @@ class SwingPathRows {
   double clearance_ = 0.0;    // samples' lower bound
   double max_apex_ = 0.0;     // apex row's upper bound
   double max_acc_ = 0.0;      // vertical acceleration bound
-  // Shank rows for a foot: on, and somewhere in its swing region a foot standing on the terrain
-  // would have a shank point (kShankFootholdFractions or the knee) below the widened terrain.
-  std::array<bool, kNumFeet> shank_active_{};
+  std::array<bool, kNumFeet> shank_active_{};  // shank rows for a foot (PlannerParams::shank_rows)
   double shank_widen_ = 0.0;  // terrain widening for the shank points: shank radius + margin
   double shank_radius_ = 0.0;
   std::array<Vec3, kNumFeet> knee_offset_{};  // foot to knee, world

@@ -69,6 +69,9 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   // knees into the 80 N m torque limit (measured with stride_walk_debug).
   params_.w_base_height = preset_.w_base_height;
   params_.w_base_attitude = 10.0;
+  // Shanks kept off risers and edges (swing_path.hpp): the walk down the 0.20 m step on the
+  // true terrain reached from 4 of 4 starts with them, 2 of 4 without (lockstep, session 7).
+  params_.shank_rows = true;
   params_.swing_path_max_vertical_acceleration = preset_.swing_max_vertical_acceleration;
   const int max_iterations = options_.max_iterations > 0 ? options_.max_iterations : preset_.max_iterations;
   if (max_iterations <= preset_.few_iterations) params_.duration_window = preset_.few_iterations_duration_window;

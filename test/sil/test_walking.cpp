@@ -122,3 +122,31 @@ TEST(Walking, PerceivingLockstepTrotIsDeterministic) {
   EXPECT_EQ(a.report["trajectory_digest"], b.report["trajectory_digest"]);
   EXPECT_EQ(a.report["command_digest"], b.report["command_digest"]);
 }
+
+// Issue #7: the LMTR initializer onboard (2.5 Hz, 1.2 s horizon, the shipped flat model) trots
+// to a goal 4 m ahead with the base speed above 0.7 m/s (the paper's hardware run). Measured
+// when added (session 7, lockstep, noise seeds 1-10): 9 of 10 reach the goal without a fall at
+// 10.3-11.0 s, peak speed 0.85-0.96 m/s, no cycle falling back; seed 3 falls at 9.47 s (tilt,
+// after 3.76 m, at 1.35 m/s). This is seed 1 (the scenario's).
+TEST(Walking, LmtrTrotCoversFourMetresAboveSevenTenthsOfAMetrePerSecond) {
+  const SilRun r = sil("--scenario " + scenario("flat_lmtr_4m.yaml") + " --gait lmtr --no-depth --stop-on-fall");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& j = r.report;
+  const auto& o = j["onboard"];
+  std::printf("lmtr 4 m: reached %d at %s s, fell %d (%s), distance %.2f m, max speed %.2f m/s, cycles %d replans %d fallbacks %d, "
+              "%.1f Hz, horizon %.1f s, solve p50 %.0f ms\n",
+              j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
+              j.value("fell_reason", "").c_str(), j.value("distance_m", 0.0), j.value("max_speed_mps", 0.0), o.value("mpc_cycles", 0),
+              j.value("replans", 0), j.value("fallbacks", 0), o.value("mpc_hz", 0.0), o.value("horizon_s", 0.0),
+              j["solve_ms"].value("p50", 0.0));
+  EXPECT_EQ(o.value("initializer", ""), "lmtr");
+  EXPECT_GE(o.value("mpc_hz", 0.0), 2.5);
+  EXPECT_DOUBLE_EQ(o.value("horizon_s", 0.0), 1.2);
+  EXPECT_FALSE(j.value("fell", true)) << j.value("fell_reason", "");
+  EXPECT_TRUE(j.value("reached_goal", false)) << "final base " << j["sim"]["final_base"].dump();
+  EXPECT_GE(j.value("distance_m", 0.0), 3.9);
+  EXPECT_GE(j.value("max_speed_mps", 0.0), 0.7) << "base speed";
+  const int cycles = o.value("mpc_cycles", 0);
+  EXPECT_GT(cycles, 15);
+  EXPECT_LE(j.value("fallbacks", 999), cycles / 10);
+}

@@ -81,7 +81,8 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     // Measured with stride_sil flat_lmtr_4m --no-depth, sensor seeds 1/2/3: falls at 5.57/5.59/
     // 6.74 s after 1.32/1.24/1.71 m at offset 0; at -0.08 seed 1 reaches the goal at 10.1 s
     // (0.84 m/s over 0.4 s, knee guard 22 ticks), seeds 2/3 fall at 8.96/8.76 s after 3.14/3.39 m.
-    // -0.03..-0.07 fell at 6.6-9.8 s, -0.10 at 5.6 s.
+    // -0.03..-0.07 fell at 6.6-9.8 s, -0.10 at 5.6 s. With the WBC's friction diamond (session 7,
+    // main): 9 of 10 seeds reach the goal at 10.3-11.0 s, 0.85-0.96 m/s peak; seed 3 falls at 9.47 s.
     p.base_height_offset_m = -0.08;
   }
   if (rate_hz > 0.0) p.rate_hz = rate_hz;

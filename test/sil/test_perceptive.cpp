@@ -146,8 +146,8 @@ void expectPerceptionHealthy(const PairRun& r) {
 
 // The step: the MPC plans on the perceived map (not the boxes); the map is checked against the
 // scene and the trot's figures printed. The walk's crossings are asserted by
-// WalkGait.WalkPerceivingGoesUp/DownATwentyCentimetreStepWithoutAFall (test_walk_gait); the
-// trot's crossing is not a test yet (it reaches, with footholds 1.3 cm from the far edge).
+// WalkGait.WalkPerceivingGoesUp/DownATwentyCentimetreStepWithoutAFall (test_walk_gait), the
+// trot's onto a plateau by TrotGait.TrotPerceivingGoesUpATwentyCentimetreStepOntoAPlateau.
 TEST(Perceptive, StepUpIsMappedAndPlannedOn) {
   // A fall would end the run: on its side the robot maps the scene from poses the map is not
   // made for, and frames without ground leave the map older.

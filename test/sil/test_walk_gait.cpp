@@ -147,3 +147,13 @@ TEST(WalkGait, WalkPerceivingGoesDownATwentyCentimetreStepWithoutAFall) {
   expectPerceivingStepRun("step_down_0.20.yaml", "walk", 28.0, {1.0}, "down");
 }
 
+
+// The trot (10 Hz, 1.2 s horizon) up the perceived 0.20 m step onto a 3 m plateau, the goal 2 m
+// onto it (step_up_0.20 puts its goal on the box's far edge, where the trot's front feet end at a
+// drop: there it reached at 10.08 s with a foothold 1.3 cm from that edge). Both edges are
+// checked. Measured when added (session 7): goal at 9.61 s, 3 of 80 cycles fall back, planned
+// footholds >= 7.2 cm and executed >= 5.5 cm from an edge. Not robust: from starts moved 5, 10,
+// 15 and -10 cm it falls (5.1 s RH shank, 5.5 s tilt, 2.9 s LF shank, 4.6 s RF shank).
+TEST(TrotGait, TrotPerceivingGoesUpATwentyCentimetreStepOntoAPlateau) {
+  expectPerceivingStepRun("step_up_0.20_plateau.yaml", "trot", 14.0, {1.0, 4.0}, "up_plateau");
+}

@@ -117,7 +117,7 @@ void SwingPathRows::build(const ProblemLayout& L, const Task& task, const std::a
   clearance_ = p.swing_clearance;
   max_apex_ = p.max_apex_height;
   max_acc_ = p.swing_path_max_vertical_acceleration;
-  const bool shank_on = p.shank_rows && p.shank_knee_offset_z > 0.0;
+  shank_on_ = p.shank_rows && p.shank_knee_offset_z > 0.0;
   shank_radius_ = p.shank_radius;
   shank_widen_ = p.shank_radius + p.swing_path_margin;
   const double yaw = task.start.euler.z();
@@ -141,7 +141,6 @@ void SwingPathRows::build(const ProblemLayout& L, const Task& task, const std::a
         hmax = std::max(hmax, h);
       }
     active_[static_cast<size_t>(i)] = hmax - hmin > p.swing_path_activation;
-    shank_active_[static_cast<size_t>(i)] = active(i) && shank_on;
     if (active(i)) num_rows_ += rowsPerFoot(i);
   }
 }

@@ -55,7 +55,7 @@ class SwingPathRows {
   static constexpr int kShankRows = static_cast<int>(kShankFootholdFractions.size()) + kPathRows;
   // + apex height, + 2 accelerations, + the shank's when on.
   int rowsPerFoot(int foot) const { return kPathRows + 3 + (shank(foot) ? kShankRows : 0); }
-  bool shank(int foot) const { return shank_active_[static_cast<size_t>(foot)]; }
+  bool shank(int foot) const { return shank_on_ && active(foot); }
 
  private:
   std::array<bool, kNumFeet> active_{};
@@ -65,7 +65,7 @@ class SwingPathRows {
   double clearance_ = 0.0;    // samples' lower bound
   double max_apex_ = 0.0;     // apex row's upper bound
   double max_acc_ = 0.0;      // vertical acceleration bound
-  std::array<bool, kNumFeet> shank_active_{};  // shank rows for a foot (PlannerParams::shank_rows)
+  bool shank_on_ = false;     // shank rows for every foot with path rows (PlannerParams::shank_rows)
   double shank_widen_ = 0.0;  // terrain widening for the shank points: shank radius + margin
   double shank_radius_ = 0.0;
   std::array<Vec3, kNumFeet> knee_offset_{};  // foot to knee, world

@@ -46,6 +46,7 @@ planner::PlannerModel plannerModelFor(const robot::RobotDescription& robot, cons
   planner::PlannerModel m = planner::makePlannerModel(robot);
   // Only the range-of-motion rows use the nominal foot's height.
   for (auto& f : m.nominal_foot) f.z() += preset.range_of_motion_raise_m;
+  m.nominal_height += preset.base_height_offset_m;
   return m;
 }
 
@@ -64,7 +65,6 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
       model_(plannerModelFor(robot, preset_)),
       terrain_(terrainOf(options.scenario)) {
   if (options_.scenario.gait == scenario::Gait::Stand) throw std::invalid_argument("WalkingStack: gait 'stand' plans nothing");
-  model_.nominal_height += preset_.base_height_offset_m;
   // Regularize base height and attitude: without it plans sag the base by 10 cm and bend the
   // knees into the 80 N m torque limit (measured with stride_walk_debug).
   params_.w_base_height = preset_.w_base_height;

@@ -117,35 +117,27 @@ int main(int argc, char** argv) {
     else if (opt == "--stop-commands-at") cfg.loop.stop_commands_after_s = number(opt, value(), 0, 1e6);
     else if (opt == "--mpc-hz") mpc_hz = number(opt, value(), 0.1, 100);
     else if (opt == "--max-iter") max_iter = static_cast<int>(number(opt, value(), 1, 10000));
-    else if (opt == "--planner-param") {
+    else if (opt == "--planner-param" || opt == "--map-param") {
       const std::string kv = value();
       const auto eq = kv.find('=');
-      if (eq == std::string::npos || eq == 0) usageError("--planner-param needs NAME=VALUE, got '" + kv + "'");
+      if (eq == std::string::npos || eq == 0) usageError(opt + " needs NAME=VALUE, got '" + kv + "'");
+      const std::string name = kv.substr(0, eq);
       const double v = number(opt, kv.substr(eq + 1), -1e9, 1e9);
+      const bool planner = opt == "--planner-param";
 #ifdef STRIDE_HAVE_MPC
-      stride::planner::PlannerParams probe;  // an unknown name is a usage error now, not at the first cycle
-      try {
-        stride::planner::setParam(probe, kv.substr(0, eq), v);
+      try {  // an unknown name is a usage error now, not at the first cycle
+        if (planner) {
+          stride::planner::PlannerParams probe;
+          stride::planner::setParam(probe, name, v);
+        } else {
+          stride::runtime::GaitPreset probe;
+          stride::runtime::setMapParam(probe, name, v);
+        }
       } catch (const std::exception& e) {
-        usageError(std::string("--planner-param: ") + e.what());
+        usageError(opt + ": " + e.what());
       }
 #endif
-      planner_params.emplace_back(kv.substr(0, eq), v);
-    }
-    else if (opt == "--map-param") {
-      const std::string kv = value();
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos || eq == 0) usageError("--map-param needs NAME=VALUE, got '" + kv + "'");
-      const double v = number(opt, kv.substr(eq + 1), -1e9, 1e9);
-#ifdef STRIDE_HAVE_MPC
-      stride::runtime::GaitPreset probe;  // an unknown name is a usage error now
-      try {
-        stride::runtime::setMapParam(probe, kv.substr(0, eq), v);
-      } catch (const std::exception& e) {
-        usageError(std::string("--map-param: ") + e.what());
-      }
-#endif
-      map_params.emplace_back(kv.substr(0, eq), v);
+      (planner ? planner_params : map_params).emplace_back(name, v);
     }
     else if (opt == "--tracking-csv") tracking_csv = value();
     else if (opt == "--solver-csv") solver_csv = value();

@@ -405,3 +405,45 @@ TEST(RecedingHorizon, StepClearFootholdMovesLandingsOffRisersAndEdges) {
   const planner::Vec2 none = mpc::stepClearFoothold(step, planner::Vec2(0.94, 0.1), planner::Vec2(0.0, 0.0), c);
   EXPECT_DOUBLE_EQ(none.x(), 0.94);
 }
+
+// The previous plan's swing sample lies below this cycle's terrain (a newer map put a box where
+// the swing is): the task lifts the foot onto the surface instead of being rejected.
+TEST(RecedingHorizon, ASwingBelowTheNewTerrainIsLiftedOntoItsSurface) {
+  Fixture fx;
+  const planner::Task start_task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
+  const mpc::Measurement m = mpc::measurementAtTaskStart(start_task);
+  bool clamped = false;
+  const mpc::UserGoal user_goal{2.0, 0.0, 0.0};
+  planner::Goal goal = mpc::segmentGoal(m.com, user_goal, mpc::SegmentLimits{}, &clamped);
+  const planner::Task task = mpc::nextTask(nullptr, 0.0, m, m.com, goal, fx.flat, fx.gait, fx.model, fx.params);
+  auto problem = std::make_unique<planner::TrajectoryProblem>(fx.model, fx.params, task);
+  const planner::SolveResult r = planner::solve(*problem, init::naiveGuess(*problem), fx.options);
+  ASSERT_TRUE(r.stats.converged) << r.stats.status;
+  const mpc::MpcPlan plan = solved(*problem, r, 0.0, 0);
+  int foot = 0;
+  for (int i = 1; i < 4; ++i)
+    if (plan.solution.schedule(i).lift_off < plan.solution.schedule(foot).lift_off) foot = i;
+  const planner::FootSchedule s = plan.solution.schedule(foot);
+  const double t_next = 0.5 * (s.lift_off + s.touchdown);
+  const Vec3 swing = plan.sample(t_next).foot_position[static_cast<size_t>(foot)];
+  // A box 0.25 m high under the swinging foot only (the others stand on the ground).
+  const double top = 0.25;
+  ASSERT_LT(swing.z(), top + fx.model.foot_radius) << "the box must reach above the planned swing";
+  terrain::Box box;
+  box.center = Eigen::Vector3d(swing.x(), swing.y(), 0.5 * top);
+  box.size = Eigen::Vector3d(0.08, 0.08, top);
+  const auto boxed = std::make_shared<terrain::BoxTerrain>(0.0, std::vector<terrain::Box>{box});
+  const mpc::Measurement now = mpc::measurementOnPlan(plan, t_next - 0.05);
+  const planner::BaseState predicted = mpc::predictBase(plan, t_next, now, mpc::PredictionGains{});
+  goal = mpc::segmentGoal(predicted, user_goal, mpc::SegmentLimits{}, &clamped);
+  const planner::Task next = mpc::nextTask(&plan, t_next, now, predicted, goal, boxed, fx.gait, fx.model, fx.params);
+  const planner::FootState& f = next.feet[static_cast<size_t>(foot)];
+  ASSERT_EQ(f.phase, planner::FootPhase::kSwing);
+  EXPECT_NEAR(f.position.z(), boxed->height(swing.x(), swing.y()) + fx.model.foot_radius, 1e-9)
+      << "planned swing at z " << swing.z();
+  EXPECT_DOUBLE_EQ(f.position.x(), swing.x());
+  EXPECT_NO_THROW(next.validate(fx.model, fx.params));
+  // Feet above the new terrain keep the plan's sample.
+  const planner::Task same = mpc::nextTask(&plan, t_next, now, predicted, goal, fx.flat, fx.gait, fx.model, fx.params);
+  EXPECT_DOUBLE_EQ(same.feet[static_cast<size_t>(foot)].position.z(), swing.z());
+}

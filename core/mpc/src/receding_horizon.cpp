@@ -31,6 +31,15 @@ Vec3 onTerrain(const Vec3& p, const terrain::Terrain& t, double radius) {
   return Vec3(p.x(), p.y(), t.height(p.x(), p.y()) + radius);
 }
 
+// A swing foot taken from the previous plan, lifted onto the surface of this cycle's terrain where
+// the plan's sample lies below it: that plan was made on an older map, or its path cut a corner
+// between the planner's path samples. Rejecting the task instead (Task::validate) left the robot
+// on the old plan, whose swing went on into the riser (trot, stair-step course 2: two cycles
+// rejected at 4.0 s, LF 3.2 cm below the mapped surface at a riser, then a fall on its shank).
+Vec3 notBelowTerrain(const Vec3& p, const terrain::Terrain& t, double radius) {
+  return Vec3(p.x(), p.y(), std::max(p.z(), t.height(p.x(), p.y()) + radius));
+}
+
 constexpr double kMinRemainingSwing = 0.005;  // s: a swing this close to touchdown counts as landed
 // s: a swing that began less than this before the plan's start is planned again from its stance.
 // As a fixed swing it would be one cubic from the foot's place (still on the ground, at rest) to
@@ -150,7 +159,7 @@ planner::Task nextTask(const MpcPlan* prev, double t_next, const Measurement& no
         f.swing_duration = f0.swing_duration;
         f.time_in_phase = f0.time_in_phase + tau;
         f.touchdown_xy = f0.touchdown_xy;
-        f.position = ps.foot_position[static_cast<size_t>(i)];
+        f.position = notBelowTerrain(ps.foot_position[static_cast<size_t>(i)], ter, model.foot_radius);
         f.velocity = ps.foot_velocity[static_cast<size_t>(i)];
         landing = s.window_start - tau;
         break;
@@ -160,7 +169,7 @@ planner::Task nextTask(const MpcPlan* prev, double t_next, const Measurement& no
         f.swing_duration = s.touchdown - s.lift_off;
         f.time_in_phase = tau - s.lift_off;
         f.touchdown_xy = s.stance2.head<2>();
-        f.position = ps.foot_position[static_cast<size_t>(i)];
+        f.position = notBelowTerrain(ps.foot_position[static_cast<size_t>(i)], ter, model.foot_radius);
         f.velocity = ps.foot_velocity[static_cast<size_t>(i)];
         landing = s.touchdown - tau;
         break;

@@ -206,6 +206,34 @@ TEST(Scenario, SteppingCourseIsTheSameForTheSameSeed) {
   EXPECT_TRUE(differs);
 }
 
+// landing extends the last level before the ground; the edges drawn before it stay the seed's.
+TEST(Scenario, SteppingCourseLandingExtendsTheLastLevel) {
+  const std::string base = std::string(kMinimal) +
+                           "terrain:\n  - {type: stepping_course, seed: 3, start_x: 1.0, length: 3.0, width: 2.0,"
+                           " spacing: [0.25, 1.0], height: [-0.16, 0.16], yaw_deg: [-15, 15]LANDING}\n";
+  auto with = [&](const std::string& landing) {
+    std::string y = base;
+    y.replace(y.find("LANDING"), 7, landing);
+    return parseScenario(y);
+  };
+  const Scenario plain = with(""), landed = with(", landing: 1.5");
+  ASSERT_EQ(plain.edges.size(), landed.edges.size());
+  for (size_t k = 0; k + 1 < plain.edges.size(); ++k) {
+    EXPECT_EQ(plain.edges[k].x, landed.edges[k].x) << "edge " << k;
+    EXPECT_EQ(plain.edges[k].height_after, landed.edges[k].height_after) << "edge " << k;
+  }
+  const double last = plain.edges[plain.edges.size() - 2].height_after;
+  ASSERT_GT(last, 0.0);
+  EXPECT_DOUBLE_EQ(plain.edges.back().x, 4.0);
+  EXPECT_DOUBLE_EQ(landed.edges.back().x, 5.5);
+  EXPECT_DOUBLE_EQ(landed.edges.back().height_before, last);
+  EXPECT_NEAR(terrainHeight(plain, 4.5, 0.0), 0.0, 1e-12);
+  EXPECT_NEAR(terrainHeight(landed, 4.5, 0.0), last, 1e-9);
+  EXPECT_NEAR(terrainHeight(landed, 5.45, 0.9), last, 1e-9);
+  EXPECT_NEAR(terrainHeight(landed, 5.55, 0.0), 0.0, 1e-12);
+  expectError(base.substr(0, base.find("LANDING")) + ", landing: -1}\n", {"landing"});
+}
+
 TEST(ScenarioErrors, UnknownKeysNameTheKeyAndLine) {
   expectError(std::string(kMinimal) + "colour: red\n", {"test.yaml:3:", "'colour'", "unknown key"});
   expectError(std::string(kMinimal) + "terrain:\n  - {type: box, center: [0,0,0], size: [1,1,1], colour: 3}\n",

@@ -203,10 +203,12 @@ void parseStairs(const Ctx& c, const YAML::Node& n, const std::string& path, int
 // course ends at start_x + length (ground again). Edge k is the line through (x_k, y) turned
 // by yaw_k from the lateral axis: x_edge_k(y') = x_k - (y' - y) tan(yaw_k). A point belongs to
 // the last edge it is past. Boxes: the course is cut into lateral strips of strip_width, each
-// step one axis-aligned box per strip (edges are staircased at strip resolution).
+// step one axis-aligned box per strip (edges are staircased at strip resolution). landing
+// (default 0) extends the last level that far past start_x + length before the ground: a place
+// to stop on one level (the draws, hence the edges before it, stay those of the seed).
 void parseSteppingCourse(const Ctx& c, const YAML::Node& n, const std::string& path, int item, Scenario* s) {
   c.checkKeys(n, path,
-              {"type", "seed", "start_x", "y", "length", "width", "spacing", "height", "yaw_deg", "strip_width"});
+              {"type", "seed", "start_x", "y", "length", "width", "spacing", "height", "yaw_deg", "strip_width", "landing"});
   const std::uint64_t seed = static_cast<std::uint64_t>(c.integer(n, path, "seed", std::nullopt, 0,
                                                                   std::numeric_limits<std::int64_t>::max()));
   const double start_x = c.number(n, path, "start_x", std::nullopt);
@@ -222,6 +224,7 @@ void parseSteppingCourse(const Ctx& c, const YAML::Node& n, const std::string& p
   if (std::max(std::abs(yaw[0]), std::abs(yaw[1])) > 60.0)
     c.fail(n["yaw_deg"], path + ".yaw_deg", "edge yaw must stay within [-60, 60] deg");
   const double strip = c.number(n, path, "strip_width", 0.05, 0.005, 10.0);
+  const double landing = c.number(n, path, "landing", 0.0, 0.0, 100.0);
 
   struct DrawnEdge {
     double x, tan_yaw, level;
@@ -240,7 +243,8 @@ void parseSteppingCourse(const Ctx& c, const YAML::Node& n, const std::string& p
     s->edges.push_back({x, yc, yaw_k, before, level, item});
     x += rng.uniform(spacing[0], spacing[1]);
   }
-  s->edges.push_back({end_x, yc, 0.0, level, 0.0, item});
+  const double ground_x = end_x + landing;
+  s->edges.push_back({ground_x, yc, 0.0, level, 0.0, item});
 
   const int n_strips = std::max(1, static_cast<int>(std::ceil(width / strip - 1e-9)));
   const double strip_w = width / n_strips;
@@ -248,9 +252,9 @@ void parseSteppingCourse(const Ctx& c, const YAML::Node& n, const std::string& p
     const double y = yc - 0.5 * width + (j + 0.5) * strip_w;
     for (size_t k = 0; k < drawn.size(); ++k) {
       const double a = drawn[k].x - (y - yc) * drawn[k].tan_yaw;
-      double b = end_x;
+      double b = ground_x;
       for (size_t m = k + 1; m < drawn.size(); ++m) b = std::min(b, drawn[m].x - (y - yc) * drawn[m].tan_yaw);
-      const double lo = a, hi = std::min(b, end_x);
+      const double lo = a, hi = std::min(b, ground_x);
       if (hi - lo < 1e-6 || drawn[k].level < 1e-6) continue;
       addBox(s, item, 0.5 * (lo + hi), y, 0.5 * drawn[k].level, hi - lo, strip_w, drawn[k].level, 0.0);
     }

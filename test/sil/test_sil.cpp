@@ -211,4 +211,7 @@ TEST(Sil, CommandLineErrorsAreClear) {
   EXPECT_EQ(r.rc, 2);
   r = sil("--scenario " + scenario("stand.yaml") + " --duration -1");
   EXPECT_EQ(r.rc, 2);
+  r = sil("--scenario " + scenario("stand.yaml") + " --max-speed 0");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--max-speed"), std::string::npos) << r.out;
 }

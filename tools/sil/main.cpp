@@ -49,6 +49,8 @@ const char* kUsage =
     "  --gait stand|walk|trot|lmtr   overrides the scenario's gait (lmtr: the learned initializer)\n"
     "  --mpc-hz F                    MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
     "  --max-iter N                  Ipopt iterations per MPC cycle (default: the gait preset's: walk 30, trot 20, lmtr 30)\n"
+    "  --max-speed MPS               passed to stride_onboard: segment goals advance at most this fast\n"
+    "                                (default: the gait preset's: walk 0.1, trot 0.35, lmtr 0.7 m/s)\n"
     "  --frames DIR                  the simulator renders PNG frames into DIR (every 0.5 s of sim time)\n"
     "  --artifacts DIR               walk/trot: write DIR/tracking.csv (planned vs executed) and\n"
     "                                DIR/solver.csv (cost, inf_pr per iteration per cycle) and\n"
@@ -88,7 +90,7 @@ double number(const std::string& opt, const std::string& v, double lo, double hi
 
 struct Args {
   std::string scenario, gait, log, report, initial = "stand", lcm_url, artifacts, frames;
-  std::optional<double> mpc_hz, duration, stop_commands_at, max_iter;
+  std::optional<double> mpc_hz, duration, stop_commands_at, max_iter, max_speed;
   std::optional<int> wbc_cpu;
   std::vector<std::string> planner_params;
   std::vector<std::string> map_params;
@@ -113,6 +115,7 @@ Args parse(int argc, char** argv) {
     else if (opt == "--mpc-hz") a.mpc_hz = number(opt, value(), 0.1, 100);
     else if (opt == "--wbc-cpu") a.wbc_cpu = static_cast<int>(number(opt, value(), 0, 1023));
     else if (opt == "--max-iter") a.max_iter = number(opt, value(), 1, 10000);
+    else if (opt == "--max-speed") a.max_speed = number(opt, value(), 0.01, 1.5);
     else if (opt == "--planner-param") a.planner_params.push_back(value());
     else if (opt == "--map-param") a.map_params.push_back(value());
     else if (opt == "--artifacts") a.artifacts = value();
@@ -383,6 +386,11 @@ int main(int argc, char** argv) {
   for (const std::string& kv : args.planner_params) onboard_cmd.insert(onboard_cmd.end(), {"--planner-param", kv});
   for (const std::string& kv : args.map_params) onboard_cmd.insert(onboard_cmd.end(), {"--map-param", kv});
   if (args.max_iter) onboard_cmd.insert(onboard_cmd.end(), {"--max-iter", std::to_string(static_cast<int>(*args.max_iter))});
+  if (args.max_speed) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", *args.max_speed);
+    onboard_cmd.insert(onboard_cmd.end(), {"--max-speed", buf});
+  }
   if (walking && !args.artifacts.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(args.artifacts, ec);

@@ -53,6 +53,7 @@ planner::PlannerModel plannerModelFor(const robot::RobotDescription& robot, cons
 GaitPreset presetWithMapParams(const WalkingOptions& options) {
   GaitPreset p = gaitPreset(options.scenario.gait, options.rate_hz > 0 ? options.rate_hz : options.scenario.mpc_hz.value_or(0.0));
   for (const auto& [name, value] : options.map_params) setMapParam(p, name, value);
+  if (options.max_speed_mps > 0.0) p.max_speed_mps = options.max_speed_mps;
   return p;
 }
 }  // namespace
@@ -378,6 +379,7 @@ nlohmann::json WalkingStack::summary() const {
   j["horizon_s"] = preset_.gait.horizon;
   j["max_iterations"] = controller_->config().solver.max_iterations;
   j["planner_duration_window_s"] = params_.duration_window;
+  j["goal_speed_limit_mps"] = preset_.max_speed_mps;
   j["initializer"] = controller_->initializer().name();
   j["replans"] = c.accepted;
   j["mpc_cycles"] = c.cycles;

@@ -23,6 +23,8 @@ const char* kUsage =
     "  --gait stand|walk|trot|lmtr  overrides the scenario's gait (lmtr: the learned initializer)\n"
     "  --mpc-hz F                   MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
     "  --max-iter N                 Ipopt iterations per MPC cycle (default: walk 30, trot 20)\n"
+    "  --max-speed MPS              walk/trot/lmtr: segment goals advance at most this fast (default: the\n"
+    "                               gait's: walk 0.1, trot 0.35, lmtr 0.7 m/s)\n"
     "  --planner-param NAME=VALUE   set a PlannerParams field after the gait's own settings (repeatable;\n"
     "                               e.g. w_base_linear_rate=0.1), for experiments\n"
     "  --map-param NAME=VALUE       set a map field of the gait preset (repeatable; shadow_fill_radius_m,\n"
@@ -83,6 +85,7 @@ int main(int argc, char** argv) {
   std::string gait, tracking_csv, solver_csv, cycle_csv, lmtr_model;
   double mpc_hz = 0.0;
   int max_iter = 0;
+  double max_speed = 0.0;
   std::vector<std::pair<std::string, double>> planner_params;
   std::vector<std::pair<std::string, double>> map_params;
   std::string perception = "auto";
@@ -117,6 +120,7 @@ int main(int argc, char** argv) {
     else if (opt == "--stop-commands-at") cfg.loop.stop_commands_after_s = number(opt, value(), 0, 1e6);
     else if (opt == "--mpc-hz") mpc_hz = number(opt, value(), 0.1, 100);
     else if (opt == "--max-iter") max_iter = static_cast<int>(number(opt, value(), 1, 10000));
+    else if (opt == "--max-speed") max_speed = number(opt, value(), 0.01, 1.5);
     else if (opt == "--planner-param" || opt == "--map-param") {
       const std::string kv = value();
       const auto eq = kv.find('=');
@@ -192,6 +196,7 @@ int main(int argc, char** argv) {
         o.start_s = c.stand_up_s + 0.5;
         o.rate_hz = mpc_hz;
         o.max_iterations = max_iter;
+        o.max_speed_mps = max_speed;
         o.planner_params = planner_params;
         o.map_params = map_params;
         o.tracking_csv = tracking_csv;

@@ -79,6 +79,7 @@ struct WalkingOptions {
   double start_s = 1.5;          // first MPC release (after the stand-up)
   double rate_hz = 0.0;          // <= 0: the gait preset's
   int max_iterations = 0;        // <= 0: the preset's
+  double max_speed_mps = 0.0;    // <= 0: the preset's (walk 0.1, trot 0.35, lmtr 0.7); segment goals at most this far per second
   std::vector<std::pair<std::string, double>> planner_params;  // planner::setParam after the stack's own
   std::vector<std::pair<std::string, double>> map_params;      // setMapParam after the gait preset's
   double cold_start_lead_s = 1.2;  // real time: a plan from rest starts this long after its release

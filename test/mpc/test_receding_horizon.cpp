@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -84,6 +85,61 @@ TEST(RecedingHorizon, CyclesReuseThePreviousPlanAndConverge) {
   }
   EXPECT_GT(swings_in_flight, 0) << "some cycle started with a foot mid-swing";
   EXPECT_GT(plan.sample(plan.endTime()).base_position.x(), 0.3) << "the plan moves towards the goal";
+}
+
+// GaitConfig::clock_lift_offs: the next task's lift-offs go back to the gait clock (here the
+// first plan's start), by at most the duration window; off, they continue the plan's own.
+TEST(RecedingHorizon, TheGaitClockPullsLiftOffsBackByAtMostTheDurationWindow) {
+  Fixture fx;
+  const planner::Task start_task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
+  const mpc::Measurement m = mpc::measurementAtTaskStart(start_task);
+  bool clamped = false;
+  const mpc::UserGoal user_goal{2.0, 0.0, 0.0};
+  const planner::Goal goal0 = mpc::segmentGoal(m.com, user_goal, mpc::SegmentLimits{}, &clamped);
+  const planner::Task task0 = mpc::nextTask(nullptr, 0.0, m, m.com, goal0, fx.flat, fx.gait, fx.model, fx.params);
+  planner::TrajectoryProblem problem(fx.model, fx.params, task0);
+  const planner::SolveResult r = planner::solve(problem, init::naiveGuess(problem), fx.options);
+  ASSERT_TRUE(r.stats.converged) << r.stats.status;
+  const mpc::MpcPlan plan = solved(problem, r, 0.0, 0);
+  const double T = fx.gait.horizon, cycle = (1.0 - fx.gait.timing.cycle_factor) * T;
+  const double stance = fx.gait.timing.duty_factor * cycle, w = fx.params.duration_window;
+  // At 0.7 s the first pair has landed (stance 2) and the second is in the air (lift-off 0.6 s).
+  const double t_next = 0.7;
+  const mpc::Measurement now = mpc::measurementOnPlan(plan, t_next - 0.05);
+  const planner::BaseState predicted = mpc::predictBase(plan, t_next, now, mpc::PredictionGains{});
+  const planner::Goal goal = mpc::segmentGoal(predicted, user_goal, mpc::SegmentLimits{}, &clamped);
+  const planner::Task off = mpc::nextTask(&plan, t_next, now, predicted, goal, fx.flat, fx.gait, fx.model, fx.params);
+  for (const double shift : {0.0, 0.05, 0.25}) {
+    mpc::GaitConfig clock = fx.gait;
+    clock.clock_lift_offs = true;
+    clock.clock_origin = shift;
+    const planner::Task on = mpc::nextTask(&plan, t_next, now, predicted, goal, fx.flat, clock, fx.model, fx.params);
+    int checked = 0, on_clock = 0;
+    for (int i = 0; i < 4; ++i) {
+      const planner::FootSchedule s = plan.solution.schedule(i);
+      // The foot's next lift-off after this task's start: one stance after its (planned) landing.
+      const double landing = s.touchdown;
+      const double plain = landing + stance - t_next;
+      const double lo = std::max(landing - t_next, 0.0) + fx.params.min_stance;  // at least a short stance from now
+      EXPECT_NEAR(off.gait.offsets[static_cast<size_t>(i)] * T, std::max(plain, lo), 1e-9) << "foot " << i << ": off, one stance after landing";
+      // Clock lift-offs of foot i: shift + offset_i T + k cycle; the nearest to the plain one.
+      const double phase = shift + fx.gait.timing.offsets[static_cast<size_t>(i)] * T;
+      const double nearest = phase + std::round((landing + stance - phase) / cycle) * cycle;
+      const double pull = std::clamp(nearest - (landing + stance), -w, w);
+      EXPECT_NEAR(on.gait.offsets[static_cast<size_t>(i)] * T, std::max(plain + pull, lo), 1e-9) << "foot " << i << " shift " << shift;
+      if (shift == 0.25 && std::abs(pull) == w && plain + pull > lo) ++checked;
+      if (shift == 0.0 && std::abs(nearest - (landing + stance)) <= w && nearest - t_next > lo) {
+        EXPECT_NEAR(on.gait.offsets[static_cast<size_t>(i)] * T + t_next, nearest, 1e-9) << "foot " << i << " back on the clock";
+        ++on_clock;
+      }
+    }
+    if (shift == 0.25) {
+      EXPECT_GT(checked, 0) << "a pull larger than the window is cut to it";
+    }
+    if (shift == 0.0) {
+      EXPECT_GE(on_clock, 2);
+    }
+  }
 }
 
 // A swing that began just before the next plan's start (here 1 us: a lift-off at its lower bound

@@ -2,6 +2,7 @@
 // at random points around the naive guess of each benchmark task; and Ipopt's own checker.
 #include "planner_test_util.hpp"
 
+#include <stride/planner/euler.hpp>
 #include <stride/planner/solver.hpp>
 
 #include <gtest/gtest.h>
@@ -322,12 +323,94 @@ TEST(PlannerSwingPath, RowsMatchFiniteDifferencesOnARampAndAreAbsentOnFlatGround
   }
 }
 
+// The leg-reach rows (PlannerParams::leg_reach: hip-to-foot distance against the leg's length),
+// one per range-of-motion sample: Jacobian and their curvature alone against finite differences,
+// and their value at the nominal stance against the hip-to-foot distance computed here.
+TEST(PlannerLegReach, RowsMatchFiniteDifferencesAndTheHipToFootDistance) {
+  int value_checks = 0;
+  for (const char* name : {"trot_1.2s_flat", "trot_midswing_flat"}) {
+    const auto tf = test::loadCase(name);
+    PlannerParams params = allCosts();
+    params.dt_range_of_motion = 0.03;  // samples between base nodes too
+    const TrajectoryProblem off(test::robotModel(), params, tf.task);
+    params.leg_reach = 0.9;
+    const TrajectoryProblem p(test::robotModel(), params, tf.task);
+    const RowGroup *rows = nullptr, *rom = nullptr;
+    for (const auto& g : p.rowGroups()) {
+      if (g.name == "leg_reach") rows = &g;
+      if (g.name == "range_of_motion") rom = &g;
+    }
+    ASSERT_NE(rows, nullptr);
+    ASSERT_NE(rom, nullptr);
+    EXPECT_EQ(rows->count, rom->count) << "one leg-reach row per range-of-motion sample";
+    EXPECT_EQ(p.numConstraints(), off.numConstraints() + rows->count);
+    for (const auto& g : off.rowGroups()) EXPECT_NE(g.name, "leg_reach") << "off by default";
+
+    // At the naive guess, LF's first sample (t = 0: the task's start pose and, standing, its
+    // foot): (|R^T (foot - CoM) - hip| / (0.9 L))^2.
+    if (tf.task.feet[0].phase == FootPhase::kStance) {
+      const auto xg = init::naiveGuess(p);
+      std::vector<double> g(p.numConstraints());
+      p.constraints(xg.data(), g.data());
+      const PlannerModel& m = test::robotModel();
+      const Vec3 u = euler::rotation<double>(tf.task.start.euler).transpose() * (tf.task.feet[0].position - tf.task.start.position) - m.hip[0];
+      const double d0 = u.norm() / (0.9 * m.leg_length[0]);
+      EXPECT_GT(m.leg_length[0], 0.5);
+      EXPECT_GT(d0, 0.5);
+      EXPECT_NEAR(g[static_cast<size_t>(rows->begin)], d0 * d0, 1e-9) << name;
+      ++value_checks;
+    }
+
+    std::mt19937 rng(29);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    for (int trial = 0; trial < 2; ++trial) {
+      const auto x0 = randomPoint(p, rng);
+      const JacCheck c = checkJacobian(p, x0);
+      EXPECT_LE(c.max_rel, 1e-6) << name << ": " << c.where;
+      EXPECT_LE(c.outside_pattern, 1e-7) << name;
+      std::vector<double> lambda(p.numConstraints(), 0.0);
+      for (int r = rows->begin; r < rows->begin + rows->count; ++r) lambda[r] = n01(rng);
+      std::vector<double> vals(p.hessianNonZeros());
+      p.hessianValues(x0.data(), 0.0, lambda.data(), vals.data());
+      std::map<std::pair<int, int>, double> H;
+      for (size_t k = 0; k < vals.size(); ++k) H[{p.hessianRows()[k], p.hessianCols()[k]}] += vals[k];
+      double worst = 0.0, outside = 0.0, largest = 0.0;
+      auto x = x0;
+      for (size_t j = 0; j < x0.size(); ++j) {
+        const double h = 1e-6 * std::max(1.0, std::abs(x0[j]));
+        x[j] = x0[j] + h;
+        const auto gp = lagrangianGradient(p, x, 0.0, lambda);
+        x[j] = x0[j] - h;
+        const auto gm = lagrangianGradient(p, x, 0.0, lambda);
+        x[j] = x0[j];
+        for (size_t i = j; i < x0.size(); ++i) {
+          const double fd = (gp[i] - gm[i]) / (2 * h);
+          largest = std::max(largest, std::abs(fd));
+          auto it = H.find({static_cast<int>(i), static_cast<int>(j)});
+          if (it == H.end()) {
+            outside = std::max(outside, std::abs(fd));
+            continue;
+          }
+          worst = std::max(worst, std::abs(it->second - fd) / std::max(1.0, std::abs(fd)));
+        }
+      }
+      EXPECT_GT(largest, 1e-2) << name << ": the rows have curvature";
+      EXPECT_LE(worst, 1e-5) << name;
+      EXPECT_LE(outside, 1e-6) << name;
+    }
+  }
+  EXPECT_GE(value_checks, 1);
+}
+
 // Parameters by name (stride_plan --param, stride_onboard --planner-param).
 TEST(PlannerParams, SetByNameTakesKnownNamesAndRejectsBadInput) {
   PlannerParams p;
   setParam(p, "duration_window", 0.08);
   EXPECT_EQ(p.duration_window, 0.08);
   EXPECT_FALSE(p.shank_rows);
+  EXPECT_EQ(p.leg_reach, 0.0);
+  setParam(p, "leg_reach", 0.95);
+  EXPECT_EQ(p.leg_reach, 0.95);
   setParam(p, "shank_rows", 1.0);
   EXPECT_TRUE(p.shank_rows);
   setParam(p, "shank_rows", 0.0);

@@ -29,6 +29,11 @@ TEST(GaitPresets, SetMapParamSetsTheNamedFieldAndRefusesBadInput) {
   EXPECT_DOUBLE_EQ(p.range_of_motion_raise_m, 0.0) << "off unless asked for";
   runtime::setMapParam(p, "range_of_motion_raise_m", 0.07);
   EXPECT_DOUBLE_EQ(p.range_of_motion_raise_m, 0.07);
+  runtime::setMapParam(p, "clock_lift_offs", 0.0);
+  EXPECT_FALSE(p.gait.clock_lift_offs);
+  runtime::setMapParam(p, "clock_lift_offs", 1.0);
+  EXPECT_TRUE(p.gait.clock_lift_offs);
+  EXPECT_THROW(runtime::setMapParam(p, "clock_lift_offs", 0.5), std::invalid_argument);
   EXPECT_THROW(runtime::setMapParam(p, "riser_cost", 1.0), std::invalid_argument);
   EXPECT_THROW(runtime::setMapParam(p, "slope_power", -1.0), std::invalid_argument);
   EXPECT_THROW(runtime::setMapParam(p, "slope_power", std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);

@@ -157,3 +157,20 @@ TEST(WalkGait, WalkPerceivingGoesDownATwentyCentimetreStepWithoutAFall) {
 TEST(TrotGait, TrotPerceivingGoesUpATwentyCentimetreStepOntoAPlateau) {
   expectPerceivingStepRun("step_up_0.20_plateau.yaml", "trot", 14.0, {1.0, 4.0}, "up_plateau");
 }
+
+// The trot (10 Hz, 1.2 s horizon) down the perceived 0.20 m step, with three settings that are
+// not the trot's defaults (with all three the trot up step_up_0.20_plateau fell at 4.4 s, RH
+// thigh). With the defaults it falls at 5.78 s: the unseen strip past the edge takes the top's
+// height, LH is planned 4.5 cm past the true edge onto it and steps into the air, and the LH
+// shank hits the ground. The settings: shadow_fill_radius_m 0.10 (the walk's: the strip belongs
+// to the lower level); clock_lift_offs (mpc::GaitConfig: each foot's lift-offs continued the
+// planner's moved ones, the diagonal pairs drifted apart on the step until a foot stood alone
+// and the base dropped); leg_reach 0.9 (planner: the range of motion's box let stance feet
+// plan past the leg's reach, the knee guard held them short and stance feet slid). Measured
+// when added: goal at 7.10 s, 3 of 54 cycles fall back, footholds >= 7.9 cm planned and 7.1 cm
+// executed from the edge, knee guard 0 ticks. Not robust: from starts moved -10 cm it reaches
+// (6.95 s), from +5 and +10 cm it falls (4.54 s RH shank, 3.04 s LF shank on the edge).
+TEST(TrotGait, TrotPerceivingGoesDownATwentyCentimetreStepWithShadowFillGaitClockAndLegReach) {
+  expectPerceivingStepRun("step_down_0.20.yaml", "trot", 14.0, {1.0}, "down",
+                          " --map-param shadow_fill_radius_m=0.1 --map-param clock_lift_offs=1 --planner-param leg_reach=0.9");
+}

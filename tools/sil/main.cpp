@@ -52,6 +52,7 @@ const char* kUsage =
     "  --max-speed MPS               passed to stride_onboard: segment goals advance at most this fast\n"
     "                                (default: the gait preset's: walk 0.1, trot 0.35, lmtr 0.7 m/s)\n"
     "  --frames DIR                  the simulator renders PNG frames into DIR (every 0.5 s of sim time)\n"
+    "  --frames-every S              with --frames: sim seconds between frames (default 0.5)\n"
     "  --artifacts DIR               walk/trot: write DIR/tracking.csv (planned vs executed) and\n"
     "                                DIR/solver.csv (cost, inf_pr per iteration per cycle) and\n"
     "                                DIR/cycles.csv (per cycle: the guess's worst violation, how far the\n"
@@ -97,6 +98,7 @@ struct Args {
   std::optional<unsigned long long> seed;
   bool no_depth = false, inject = false, realtime = false, stop_on_fall = false, share_wbc_cpu = false;
   double max_wall_s = 600;
+  double frames_every_s = 0.5;
 };
 
 Args parse(int argc, char** argv) {
@@ -120,6 +122,7 @@ Args parse(int argc, char** argv) {
     else if (opt == "--map-param") a.map_params.push_back(value());
     else if (opt == "--artifacts") a.artifacts = value();
     else if (opt == "--frames") a.frames = value();
+    else if (opt == "--frames-every") a.frames_every_s = number(opt, value(), 0.0025, 1e6);
     else if (opt == "--duration") a.duration = number(opt, value(), 0.0025, 1e6);
     else if (opt == "--seed") {
       const std::string v = value();
@@ -413,7 +416,7 @@ int main(int argc, char** argv) {
   if (!args.frames.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(args.frames, ec);
-    sim_cmd.insert(sim_cmd.end(), {"--render-dir", args.frames, "--render-every", "0.5"});
+    sim_cmd.insert(sim_cmd.end(), {"--render-dir", args.frames, "--render-every", std::to_string(args.frames_every_s)});
   }
   if (args.realtime) sim_cmd.insert(sim_cmd.end(), {"--mode", "realtime"});
 

@@ -93,7 +93,10 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
   try {
     const planner::BaseState predicted = prev ? predictBase(*prev, t_next, now, config_.alpha) : now.com;
     const planner::Goal g = segmentGoal(predicted, goal, config_.limits, &report->goal_clamped);
-    planner::Task task = nextTask(prev, t_next, now, predicted, g, std::move(terrain), config_.gait, model_, params_);
+    if (!prev) clock_origin_ = t_next;  // a plan from scratch starts the gait clock
+    GaitConfig gait = config_.gait;
+    gait.clock_origin = clock_origin_;
+    planner::Task task = nextTask(prev, t_next, now, predicted, g, std::move(terrain), gait, model_, params_);
     task = initializer_->prepare(task, goal);
     problem = std::make_unique<planner::TrajectoryProblem>(model_, params_, task);
     x0 = initializer_->guess(*problem, prev, t_next);

@@ -134,6 +134,15 @@ planner::Task nextTask(const MpcPlan* prev, double t_next, const Measurement& no
   const double T = gait.horizon;
   const double cycle = (1.0 - gait.timing.cycle_factor) * T;
   const double stance_time = gait.timing.duty_factor * cycle;
+  // A lift-off planned `rel` s after t_next, moved towards the gait clock's nearest lift-off of
+  // foot i by at most the duration window (unchanged when the clock is off).
+  auto towardsClock = [&](int i, double rel) {
+    if (!gait.clock_lift_offs || !(cycle > 0.0)) return rel;
+    const double phase = gait.clock_origin + gait.timing.offsets[static_cast<size_t>(i)] * T;
+    const double t = t_next + rel;
+    const double nearest = phase + std::round((t - phase) / cycle) * cycle;
+    return rel + std::clamp(nearest - t, -params.duration_window, params.duration_window);
+  };
   for (int i = 0; i < kNumFeet; ++i) {
     planner::FootState& f = task.feet[static_cast<size_t>(i)];
     const Vec3& measured = now.foot[static_cast<size_t>(i)];
@@ -185,7 +194,7 @@ planner::Task nextTask(const MpcPlan* prev, double t_next, const Measurement& no
         f.position = onTerrain(same_stance_now ? measured : planned, ter, model.foot_radius);
         if (first) {
           // Keep the previous plan's lift-off.
-          task.gait.offsets[static_cast<size_t>(i)] = std::clamp((s.lift_off - tau) / T, params.lift_off_margin / T, 1.0);
+          task.gait.offsets[static_cast<size_t>(i)] = std::clamp(towardsClock(i, s.lift_off - tau) / T, params.lift_off_margin / T, 1.0);
           continue;
         }
         landing = began - tau;  // <= 0: already down
@@ -194,7 +203,7 @@ planner::Task nextTask(const MpcPlan* prev, double t_next, const Measurement& no
     }
     // The next lift-off continues the periodic gait: one stance after this foot lands.
     task.gait.offsets[static_cast<size_t>(i)] =
-        std::clamp((landing + stance_time) / T, (std::max(landing, 0.0) + params.min_stance) / T, 1.0);
+        std::clamp(towardsClock(i, landing + stance_time) / T, (std::max(landing, 0.0) + params.min_stance) / T, 1.0);
   }
   return task;
 }

@@ -144,6 +144,8 @@ void PlannerModel::validate() const {
       fail(std::string("range_of_motion scaling of ") + kFootNames[i] + " must be > 0");
     if ((sq.exponent.array() < 2.0).any() || !sq.exponent.allFinite())
       fail(std::string("range_of_motion exponent of ") + kFootNames[i] + " must be >= 2");
+    if (!finite3(hip[i])) fail(std::string("hip of ") + kFootNames[i] + " is not finite");
+    if (!(leg_length[i] >= 0.0) || !std::isfinite(leg_length[i])) fail(std::string("leg_length of ") + kFootNames[i] + " must be >= 0");
   }
   if (!(nominal_height > 0.0)) fail("nominal_height must be > 0");
   if (!(foot_radius >= 0.0)) fail("foot_radius must be >= 0");
@@ -168,6 +170,7 @@ void PlannerParams::validate() const {
     fail("shank_knee_offset_xy, shank_knee_offset_z and shank_radius must be >= 0");
   if (force_polys_per_stance < 2) fail("force_polys_per_stance must be >= 2");
   if (!(max_pitch_roll > 0.0 && max_pitch_roll < 1.5)) fail("max_pitch_roll must be in (0, 1.5)");
+  if (!(leg_reach >= 0.0 && leg_reach <= 1.5)) fail("leg_reach must be in [0, 1.5] (0: off)");
 }
 
 void Task::validate(const PlannerModel& model, const PlannerParams& params) const {
@@ -178,6 +181,9 @@ void Task::validate(const PlannerModel& model, const PlannerParams& params) cons
   if (!finite3(start.position) || !finite3(start.euler) || !finite3(start.linear_velocity) ||
       !finite3(start.angular_velocity))
     fail("start base state has a non-finite value");
+  if (params.leg_reach > 0.0)
+    for (int i = 0; i < kNumFeet; ++i)
+      if (!(model.leg_length[i] > 0.0)) fail(std::string("leg_reach is on but the model's leg_length of ") + kFootNames[i] + " is 0");
   if (std::abs(start.euler[0]) > params.max_pitch_roll || std::abs(start.euler[1]) > params.max_pitch_roll)
     fail("start roll/pitch beyond max_pitch_roll");
   if (!std::isfinite(goal.x) || !std::isfinite(goal.y) || !std::isfinite(goal.yaw)) fail("goal has a non-finite value");
@@ -280,9 +286,19 @@ struct TrajectoryProblem::Impl {
     int poly;
     double s;
     std::vector<int> cols;
+    bool reach = false;  // a leg-reach row (sphere about the hip), else the superquadric
   };
   std::vector<DynSample> dyn;
-  std::vector<RomSample> rom;
+  std::vector<RomSample> rom;  // the superquadric's samples, then the leg-reach ones
+  int num_rom_box = 0;
+  std::array<Superquadric, kNumFeet> reach_shape;  // |u / (leg_reach L)|^2 summed: a sphere
+  // What a range-of-motion or leg-reach row bounds: u = R^T (p - r) - centre, sum |u_k/A_k|^a_k.
+  const Vec3& romCentre(const PlannerModel& m, const RomSample& smp) const {
+    return smp.reach ? m.hip[smp.foot] : m.nominal_foot[smp.foot];
+  }
+  const Superquadric& romShape(const PlannerModel& m, const RomSample& smp) const {
+    return smp.reach ? reach_shape[smp.foot] : m.range_of_motion[smp.foot];
+  }
   int row_init_base = 0, row_init_feet = 0, row_goal = 0, num_goal = 0, row_acc = 0, row_dyn = 0, row_rom = 0,
       row_terrain = 0, row_clear = 0, row_force = 0, row_dur = 0, row_swing_path = 0, num_rows = 0;
   detail::SwingPathRows swing_path;
@@ -456,6 +472,16 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
       s.s = s.t - s.poly * params.dt_base_poly;
       I.rom.push_back(s);
     }
+  I.num_rom_box = static_cast<int>(I.rom.size());
+  if (params.leg_reach > 0.0) {
+    for (int k = 0; k < I.num_rom_box; ++k) {
+      Impl::RomSample s = I.rom[static_cast<size_t>(k)];
+      s.reach = true;
+      I.rom.push_back(s);
+    }
+    for (int i = 0; i < kNumFeet; ++i)
+      I.reach_shape[i] = Superquadric{Vec3::Constant(params.leg_reach * model.leg_length[i]), Vec3::Constant(2.0)};
+  }
 
   // Rows.
   int row = 0;
@@ -471,7 +497,8 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
   I.row_goal = group("goal", I.num_goal);
   I.row_acc = group("base_acceleration_continuity", 6 * (L->num_base_nodes - 2));
   I.row_dyn = group("dynamics", 6 * static_cast<int>(I.dyn.size()));
-  I.row_rom = group("range_of_motion", static_cast<int>(I.rom.size()));
+  I.row_rom = group("range_of_motion", I.num_rom_box);
+  if (params.leg_reach > 0.0) group("leg_reach", static_cast<int>(I.rom.size()) - I.num_rom_box);
   I.row_terrain = group("stance_on_terrain", 2 * kNumFeet);
   I.row_clear = group("swing_clearance", 3 * kNumFeet);
   int num_force_nodes = 0;
@@ -731,13 +758,14 @@ std::string TrajectoryProblem::describeWorstViolation(const double* x, double* w
   for (const auto& gr : groups_)
     if (worst_row >= gr.begin && worst_row < gr.begin + gr.count) offset = worst_row - gr.begin;
   char buf[160];
-  if (name == "range_of_motion" && offset < static_cast<int>(impl_->rom.size())) {
-    const auto& smp = impl_->rom[static_cast<size_t>(offset)];
-    // The foot's offset from its nominal place, base frame (what the superquadric bounds).
+  const int rom_index = name == "leg_reach" ? impl_->num_rom_box + offset : offset;
+  if ((name == "range_of_motion" || name == "leg_reach") && rom_index < static_cast<int>(impl_->rom.size())) {
+    const auto& smp = impl_->rom[static_cast<size_t>(rom_index)];
+    // The foot's offset from its nominal place (the hip for leg_reach), base frame.
     const Solution sol(layout_, std::vector<double>(x, x + layout_->num_variables));
     const PlanSample ps = sol.sample(smp.t);
     const Vec3 u = euler::rotation<double>(ps.base_euler).transpose() * (ps.foot_position[smp.foot] - ps.base_position) -
-                   layout_->model.nominal_foot[smp.foot];
+                   impl_->romCentre(layout_->model, smp);
     const Vec3& pf = ps.foot_position[smp.foot];
     std::snprintf(buf, sizeof buf, "%s %s t=%.3f s: %.4g, offset (%.3f %.3f %.3f) m; foot (%.3f %.3f %.3f) %s, base (%.3f %.3f %.3f)",
                   name.c_str(), kFootNames[smp.foot], smp.t, worst, u.x(), u.y(), u.z(), pf.x(), pf.y(), pf.z(),
@@ -1005,7 +1033,8 @@ void TrajectoryProblem::Impl::evalAll(const double* x, double* g, JacWriter* w) 
     }
   }
 
-  // Range of motion (superquadric about the nominal foot, base frame).
+  // Range of motion (superquadric about the nominal foot, base frame), then the leg reach (sphere
+  // about the hip).
   for (size_t si = 0; si < rom.size(); ++si) {
     const RomSample& smp = rom[si];
     const int row = row_rom + static_cast<int>(si);
@@ -1021,8 +1050,8 @@ void TrajectoryProblem::Impl::evalAll(const double* x, double* g, JacWriter* w) 
     f.motion.evaluate(x + f.offset, smp.t, &me, jac);
     const Mat3 R = euler::rotation<double>(th);
     const Vec3 rel = me.pos - r;
-    const Vec3 u = R.transpose() * rel - model.nominal_foot[smp.foot];
-    const Superquadric& sq = model.range_of_motion[smp.foot];
+    const Vec3 u = R.transpose() * rel - romCentre(model, smp);
+    const Superquadric& sq = romShape(model, smp);
     double c = 0.0;
     Eigen::RowVector3d dc_du;
     for (int k = 0; k < 3; ++k) {
@@ -1312,8 +1341,8 @@ void TrajectoryProblem::Impl::hessAll(const double* x, double sigma, const doubl
     // Ju^T diag(c'') Ju + sum_k c'_k Hess(u_k).
     const Vec3 dvec = me.pos - r;
     const Mat3 R = euler::rotation<double>(th);
-    const Vec3 u = R.transpose() * dvec - model.nominal_foot[smp.foot];
-    const Superquadric& sq = model.range_of_motion[smp.foot];
+    const Vec3 u = R.transpose() * dvec - romCentre(model, smp);
+    const Superquadric& sq = romShape(model, smp);
     Vec3 c1, c2;
     for (int k = 0; k < 3; ++k) {
       const double a = sq.exponent[k], A = sq.scaling[k], q = std::abs(u[k]) / A;

@@ -19,6 +19,8 @@ PlannerModel makePlannerModel(const robot::RobotDescription& robot) {
     // margin from full stretch: fractions of the thigh + shank length.
     m.range_of_motion[i].scaling = Vec3(0.40 * leg_length, 0.22 * leg_length, 0.28 * leg_length);
     m.range_of_motion[i].exponent = Vec3(4.0, 4.0, 4.0);
+    m.hip[i] = g.haa_origin + g.hfe_offset - s.com_base;
+    m.leg_length[i] = leg_length;
   }
   m.friction = 0.6;
   m.max_normal_force = 2.0 * m.mass * m.gravity;

@@ -99,6 +99,10 @@ void setMapParam(GaitPreset& preset, const std::string& name, double value) {
   else if (name == "hind_riser_margin_m") preset.hind_riser_margin_m = value;
   else if (name == "hind_edge_margin_m") preset.hind_edge_margin_m = value;
   else if (name == "range_of_motion_raise_m") preset.range_of_motion_raise_m = value;
+  else if (name == "clock_lift_offs") {
+    if (value != 0.0 && value != 1.0) throw std::invalid_argument("map parameter clock_lift_offs: 0 or 1");
+    preset.gait.clock_lift_offs = value == 1.0;
+  }
   else throw std::invalid_argument("unknown map parameter: " + name);
 }
 

@@ -128,6 +128,7 @@ class MpcController {
   // The best iterate of the last cycle when it was rejected: the plan in force stays the older
   // one, but this started from a newer state, so the next guess may build on it instead.
   std::shared_ptr<const MpcPlan> last_rejected_;
+  double clock_origin_ = 0.0;  // s: t_next of the last plan from scratch (GaitConfig::clock_origin)
 };
 
 }  // namespace stride::mpc

@@ -123,6 +123,13 @@ PlanPhase phaseAt(const planner::FootSchedule& s, double tau);
 struct GaitConfig {
   double horizon = 1.2;  // s
   planner::GaitTiming timing;
+  // On: each task's lift-offs are pulled, by at most the planner's duration_window, towards a
+  // periodic clock (foot i at clock_origin + offsets[i] horizon + k cycle). Off, each foot's
+  // lift-offs continue the previous plan's, which the planner moves by up to the window every
+  // cycle: over a step the trot's diagonal pairs drifted apart until one foot stood alone
+  // (step_down_0.20). MpcController sets clock_origin at each plan from scratch.
+  bool clock_lift_offs = false;
+  double clock_origin = 0.0;  // s
 };
 
 // The next segment's task at t_next: the base from the prediction, each foot's phase and timing

@@ -32,6 +32,11 @@ struct PlannerModel {
   double foot_radius = 0.0;                 // m, stance foot centre = terrain + foot_radius
   double gravity = 9.81;
   std::array<Superquadric, kNumFeet> range_of_motion;
+  // Hip (HFE joint) relative to the CoM, base frame, and thigh + shank length: what the leg-reach
+  // rows bound (PlannerParams::leg_reach). The superquadric is a box about the nominal foot and
+  // reaches past the leg where it is far forward and far down.
+  std::array<Vec3, kNumFeet> hip{};
+  std::array<double, kNumFeet> leg_length{};
   double friction = 0.6;                    // mu of the true cone
   double max_normal_force = 0.0;            // N per foot (0: 2 m g)
 
@@ -74,6 +79,10 @@ struct PlannerParams {
   double swing_path_max_vertical_acceleration = 60.0;
   double max_touchdown_speed = 0.5;  // m/s downward allowed at touchdown (Sec. III-F); 0: vz = 0
   double max_pitch_roll = 1.0;    // rad, bound on roll and pitch (Euler singularity at pi/2)
+  // > 0: at every range-of-motion sample also |foot - hip| <= leg_reach * leg_length (base
+  // frame, PlannerModel::hip), the group "leg_reach". The range of motion's box let a front foot
+  // stepping down a 0.20 m step plan 0.73 m below its hip, where the leg reaches 0.63 m. 0: off.
+  double leg_reach = 0.0;
   int force_polys_per_stance = 3; // 3 free nodes per stance (2 mid-motion), zero at contact switches
   // Costs.
   double w_force = 0.05;          // |f/(m g)|^2 per force node

@@ -62,7 +62,8 @@ struct GaitPreset {
 };
 // Sets one of the preset's map and foothold fields by its name without the prefix
 // (shadow_fill_radius_m, slope_sigma_m, slope_power, riser_cost_weight, riser_cost_falloff,
-// hind_riser_margin_m, hind_edge_margin_m, range_of_motion_raise_m); unknown names and values out of range throw
+// hind_riser_margin_m, hind_edge_margin_m, range_of_motion_raise_m, clock_lift_offs 0|1: the
+// gait's mpc::GaitConfig::clock_lift_offs); unknown names and values out of range throw
 // std::invalid_argument.
 void setMapParam(GaitPreset& preset, const std::string& name, double value);
 // "walk": the paper's 1 Hz, 3 s horizon; "trot": 1.2 s horizon (paper: 2 Hz over 1 s; the

@@ -159,17 +159,22 @@ TEST(TrotGait, TrotPerceivingGoesUpATwentyCentimetreStepOntoAPlateau) {
 }
 
 // The trot (10 Hz, 1.2 s horizon) down the perceived 0.20 m step, with three settings that are
-// not the trot's defaults (with all three the trot up step_up_0.20_plateau fell at 4.4 s, RH
-// thigh). With the defaults it falls at 5.78 s: the unseen strip past the edge takes the top's
-// height, LH is planned 4.5 cm past the true edge onto it and steps into the air, and the LH
-// shank hits the ground. The settings: shadow_fill_radius_m 0.10 (the walk's: the strip belongs
+// not the trot's defaults (on step_up_0.20_plateau with all three the trot fell at 4.4 s, RH
+// thigh; with the clock alone at 3.9 s, with leg_reach alone at 4.1 s, LF shank; with the
+// shadow fill alone it reached at 9.18 s). With the defaults it falls (5.78 s before 9d67494,
+// 5.93 s after): the unseen strip past the edge takes the top's height, LH was planned 4.5 cm
+// past the true edge onto it and stepped into the air, and the LH shank hit the ground. The settings: shadow_fill_radius_m 0.10 (the walk's: the strip belongs
 // to the lower level); clock_lift_offs (mpc::GaitConfig: each foot's lift-offs continued the
 // planner's moved ones, the diagonal pairs drifted apart on the step until a foot stood alone
 // and the base dropped); leg_reach 0.9 (planner: the range of motion's box let stance feet
 // plan past the leg's reach, the knee guard held them short and stance feet slid). Measured
 // when added: goal at 7.10 s, 3 of 54 cycles fall back, footholds >= 7.9 cm planned and 7.1 cm
 // executed from the edge, knee guard 0 ticks. Not robust: from starts moved -10 cm it reaches
-// (6.95 s), from +5 and +10 cm it falls (4.54 s RH shank, 3.04 s LF shank on the edge).
+// (6.95 s), from +5 and +10 cm it falls (4.54 s RH shank on the edge after three feet were in
+// the air at once, 3.04 s LF shank on the edge while stepping down). Added to these, none got
+// more starts through: on all four, --max-speed 0.25 / 0.30 (0), duration_window 0.08 (2, one
+// with a foothold 1.4 cm from the edge) / 0.05 (0), leg_reach 0.92 (0), shank_knee_offset_xy
+// 0.22 (1); on +5 and +10 cm, leg_reach 0.85 and the walk's riser cost (0 of 2).
 TEST(TrotGait, TrotPerceivingGoesDownATwentyCentimetreStepWithShadowFillGaitClockAndLegReach) {
   expectPerceivingStepRun("step_down_0.20.yaml", "trot", 14.0, {1.0}, "down",
                           " --map-param shadow_fill_radius_m=0.1 --map-param clock_lift_offs=1 --planner-param leg_reach=0.9");

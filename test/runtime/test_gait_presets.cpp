@@ -34,6 +34,14 @@ TEST(GaitPresets, SetMapParamSetsTheNamedFieldAndRefusesBadInput) {
   runtime::setMapParam(p, "clock_lift_offs", 1.0);
   EXPECT_TRUE(p.gait.clock_lift_offs);
   EXPECT_THROW(runtime::setMapParam(p, "clock_lift_offs", 0.5), std::invalid_argument);
+  runtime::setMapParam(p, "slope_weight", 3.0);
+  EXPECT_DOUBLE_EQ(p.foothold_slope_weight, 3.0);
+  runtime::setMapParam(p, "hind_step_clearance", 0.0);
+  EXPECT_FALSE(p.hind_step_clearance);
+  runtime::setMapParam(p, "hind_step_clearance", 1.0);
+  EXPECT_TRUE(p.hind_step_clearance);
+  EXPECT_THROW(runtime::setMapParam(p, "hind_step_clearance", 0.5), std::invalid_argument);
+  EXPECT_TRUE(p.hind_step_clearance) << "a refused value leaves the flag as it was";
   EXPECT_THROW(runtime::setMapParam(p, "riser_cost", 1.0), std::invalid_argument);
   EXPECT_THROW(runtime::setMapParam(p, "slope_power", -1.0), std::invalid_argument);
   EXPECT_THROW(runtime::setMapParam(p, "slope_power", std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);

@@ -94,6 +94,7 @@ void setMapParam(GaitPreset& preset, const std::string& name, double value) {
   if (name == "shadow_fill_radius_m") preset.map_shadow_fill_radius_m = value;
   else if (name == "slope_sigma_m") preset.foothold_slope_sigma_m = value;
   else if (name == "slope_power") preset.foothold_slope_power = value;
+  else if (name == "slope_weight") preset.foothold_slope_weight = value;
   else if (name == "riser_cost_weight") preset.foothold_riser_cost_weight = value;
   else if (name == "riser_cost_falloff") preset.foothold_riser_cost_falloff = value;
   else if (name == "hind_riser_margin_m") preset.hind_riser_margin_m = value;
@@ -102,6 +103,10 @@ void setMapParam(GaitPreset& preset, const std::string& name, double value) {
   else if (name == "clock_lift_offs") {
     if (value != 0.0 && value != 1.0) throw std::invalid_argument("map parameter clock_lift_offs: 0 or 1");
     preset.gait.clock_lift_offs = value == 1.0;
+  }
+  else if (name == "hind_step_clearance") {
+    if (value != 0.0 && value != 1.0) throw std::invalid_argument("map parameter hind_step_clearance: 0 or 1");
+    preset.hind_step_clearance = value == 1.0;
   }
   else throw std::invalid_argument("unknown map parameter: " + name);
 }

@@ -128,6 +128,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
     pc.pipeline.process.shadow_fill_radius_m = preset_.map_shadow_fill_radius_m;
     pc.pipeline.process.smooth_sigma_m = preset_.foothold_slope_sigma_m;
     pc.pipeline.process.slope_cost_power = preset_.foothold_slope_power;
+    pc.pipeline.process.slope_cost_weight = preset_.foothold_slope_weight;
     pc.pipeline.process.riser_cost_weight = preset_.foothold_riser_cost_weight;
     pc.pipeline.process.riser_cost_falloff = preset_.foothold_riser_cost_falloff;
     auto pose = [this](double at, PerceptionPose* p) {

@@ -49,6 +49,7 @@ struct GaitPreset {
   double map_shadow_fill_radius_m = 0.0;
   double foothold_slope_sigma_m = 0.04;
   double foothold_slope_power = 1.0;
+  double foothold_slope_weight = 1.0;
   double foothold_riser_cost_weight = 0.0;
   double foothold_riser_cost_falloff = 1.25;  // ProcessParams::riser_cost_falloff's default
   // mpc::HeuristicGuessOptions::hind_step_clearance (the heuristic initializer's hind landings).
@@ -61,9 +62,10 @@ struct GaitPreset {
   double range_of_motion_raise_m = 0.0;
 };
 // Sets one of the preset's map and foothold fields by its name without the prefix
-// (shadow_fill_radius_m, slope_sigma_m, slope_power, riser_cost_weight, riser_cost_falloff,
+// (shadow_fill_radius_m, slope_sigma_m, slope_power, slope_weight, riser_cost_weight, riser_cost_falloff,
 // hind_riser_margin_m, hind_edge_margin_m, range_of_motion_raise_m, clock_lift_offs 0|1: the
-// gait's mpc::GaitConfig::clock_lift_offs); unknown names and values out of range throw
+// gait's mpc::GaitConfig::clock_lift_offs, hind_step_clearance 0|1); unknown names and values out
+// of range throw
 // std::invalid_argument.
 void setMapParam(GaitPreset& preset, const std::string& name, double value);
 // "walk": the paper's 1 Hz, 3 s horizon; "trot": 1.2 s horizon (paper: 2 Hz over 1 s; the

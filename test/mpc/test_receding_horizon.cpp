@@ -11,6 +11,7 @@
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <string>
 
 using namespace stride;
 using planner::Vec3;
@@ -35,6 +36,29 @@ mpc::MpcPlan solved(const planner::TrajectoryProblem& problem, const planner::So
   p.touchdown_speed = mpc::touchdownSpeeds(r.solution);
   p.start_feet = problem.task().feet;
   return p;
+}
+
+constexpr double kGoalAheadM = 2.0;
+
+// The first plan from standing on flat ground towards a goal kGoalAheadM ahead, and the foot that
+// lifts off first in it; false (with why) when the solve does not converge.
+bool firstPlanFromStanding(const Fixture& fx, mpc::MpcPlan* plan, int* first_foot, std::string* why) {
+  const planner::Task start_task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
+  const mpc::Measurement m = mpc::measurementAtTaskStart(start_task);
+  bool clamped = false;
+  const planner::Goal goal = mpc::segmentGoal(m.com, mpc::UserGoal{kGoalAheadM, 0.0, 0.0}, mpc::SegmentLimits{}, &clamped);
+  const planner::Task task = mpc::nextTask(nullptr, 0.0, m, m.com, goal, fx.flat, fx.gait, fx.model, fx.params);
+  planner::TrajectoryProblem problem(fx.model, fx.params, task);
+  const planner::SolveResult r = planner::solve(problem, init::naiveGuess(problem), fx.options);
+  if (!r.stats.converged) {
+    *why = r.stats.status;
+    return false;
+  }
+  *plan = solved(problem, r, 0.0, 0);
+  *first_foot = 0;
+  for (int i = 1; i < 4; ++i)
+    if (plan->solution.schedule(i).lift_off < plan->solution.schedule(*first_foot).lift_off) *first_foot = i;
+  return true;
 }
 
 }  // namespace
@@ -91,16 +115,12 @@ TEST(RecedingHorizon, CyclesReuseThePreviousPlanAndConverge) {
 // first plan's start), by at most the duration window; off, they continue the plan's own.
 TEST(RecedingHorizon, TheGaitClockPullsLiftOffsBackByAtMostTheDurationWindow) {
   Fixture fx;
-  const planner::Task start_task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
-  const mpc::Measurement m = mpc::measurementAtTaskStart(start_task);
+  mpc::MpcPlan plan;
+  int first_foot = 0;
+  std::string why;
+  ASSERT_TRUE(firstPlanFromStanding(fx, &plan, &first_foot, &why)) << why;
+  const mpc::UserGoal user_goal{kGoalAheadM, 0.0, 0.0};
   bool clamped = false;
-  const mpc::UserGoal user_goal{2.0, 0.0, 0.0};
-  const planner::Goal goal0 = mpc::segmentGoal(m.com, user_goal, mpc::SegmentLimits{}, &clamped);
-  const planner::Task task0 = mpc::nextTask(nullptr, 0.0, m, m.com, goal0, fx.flat, fx.gait, fx.model, fx.params);
-  planner::TrajectoryProblem problem(fx.model, fx.params, task0);
-  const planner::SolveResult r = planner::solve(problem, init::naiveGuess(problem), fx.options);
-  ASSERT_TRUE(r.stats.converged) << r.stats.status;
-  const mpc::MpcPlan plan = solved(problem, r, 0.0, 0);
   const double T = fx.gait.horizon, cycle = (1.0 - fx.gait.timing.cycle_factor) * T;
   const double stance = fx.gait.timing.duty_factor * cycle, w = fx.params.duration_window;
   // At 0.7 s the first pair has landed (stance 2) and the second is in the air (lift-off 0.6 s).
@@ -147,27 +167,19 @@ TEST(RecedingHorizon, TheGaitClockPullsLiftOffsBackByAtMostTheDurationWindow) {
 // the foot at rest on the ground to its landing, and the foot was dragged without lifting.
 TEST(RecedingHorizon, ASwingThatHasJustBegunIsPlannedAgainAndLifts) {
   Fixture fx;
-  const planner::Task start_task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
-  const mpc::Measurement m = mpc::measurementAtTaskStart(start_task);
-  bool clamped = false;
-  const mpc::UserGoal user_goal{2.0, 0.0, 0.0};
-  planner::Goal goal = mpc::segmentGoal(m.com, user_goal, mpc::SegmentLimits{}, &clamped);
-  planner::Task task = mpc::nextTask(nullptr, 0.0, m, m.com, goal, fx.flat, fx.gait, fx.model, fx.params);
-  auto problem = std::make_unique<planner::TrajectoryProblem>(fx.model, fx.params, task);
-  const planner::SolveResult r = planner::solve(*problem, init::naiveGuess(*problem), fx.options);
-  ASSERT_TRUE(r.stats.converged) << r.stats.status;
-  const mpc::MpcPlan plan = solved(*problem, r, 0.0, 0);
+  mpc::MpcPlan plan;
   int foot = 0;
-  for (int i = 1; i < 4; ++i)
-    if (plan.solution.schedule(i).lift_off < plan.solution.schedule(foot).lift_off) foot = i;
+  std::string why;
+  ASSERT_TRUE(firstPlanFromStanding(fx, &plan, &foot, &why)) << why;
   const planner::FootSchedule first = plan.solution.schedule(foot);
   const double t_next = first.lift_off + 1e-6;
   const mpc::Measurement now = mpc::measurementOnPlan(plan, t_next - 0.05);
   const planner::BaseState predicted = mpc::predictBase(plan, t_next, now, mpc::PredictionGains{});
-  goal = mpc::segmentGoal(predicted, user_goal, mpc::SegmentLimits{}, &clamped);
-  task = mpc::nextTask(&plan, t_next, now, predicted, goal, fx.flat, fx.gait, fx.model, fx.params);
+  bool clamped = false;
+  const planner::Goal goal = mpc::segmentGoal(predicted, mpc::UserGoal{kGoalAheadM, 0.0, 0.0}, mpc::SegmentLimits{}, &clamped);
+  const planner::Task task = mpc::nextTask(&plan, t_next, now, predicted, goal, fx.flat, fx.gait, fx.model, fx.params);
   EXPECT_EQ(task.feet[static_cast<size_t>(foot)].phase, planner::FootPhase::kStance) << "foot " << foot;
-  problem = std::make_unique<planner::TrajectoryProblem>(fx.model, fx.params, task);
+  const auto problem = std::make_unique<planner::TrajectoryProblem>(fx.model, fx.params, task);
   const planner::SolveResult r2 = planner::solve(*problem, mpc::heuristicGuess(*problem, &plan, t_next), fx.options);
   ASSERT_TRUE(r2.stats.converged) << r2.stats.status << " worst " << r2.stats.worst_group;
   const planner::FootSchedule again = r2.solution.schedule(foot);
@@ -466,19 +478,10 @@ TEST(RecedingHorizon, StepClearFootholdMovesLandingsOffRisersAndEdges) {
 // the swing is): the task lifts the foot onto the surface instead of being rejected.
 TEST(RecedingHorizon, ASwingBelowTheNewTerrainIsLiftedOntoItsSurface) {
   Fixture fx;
-  const planner::Task start_task = planner::standingTask(fx.model, fx.flat, 0.0, 0.0, 0.0);
-  const mpc::Measurement m = mpc::measurementAtTaskStart(start_task);
-  bool clamped = false;
-  const mpc::UserGoal user_goal{2.0, 0.0, 0.0};
-  planner::Goal goal = mpc::segmentGoal(m.com, user_goal, mpc::SegmentLimits{}, &clamped);
-  const planner::Task task = mpc::nextTask(nullptr, 0.0, m, m.com, goal, fx.flat, fx.gait, fx.model, fx.params);
-  auto problem = std::make_unique<planner::TrajectoryProblem>(fx.model, fx.params, task);
-  const planner::SolveResult r = planner::solve(*problem, init::naiveGuess(*problem), fx.options);
-  ASSERT_TRUE(r.stats.converged) << r.stats.status;
-  const mpc::MpcPlan plan = solved(*problem, r, 0.0, 0);
+  mpc::MpcPlan plan;
   int foot = 0;
-  for (int i = 1; i < 4; ++i)
-    if (plan.solution.schedule(i).lift_off < plan.solution.schedule(foot).lift_off) foot = i;
+  std::string why;
+  ASSERT_TRUE(firstPlanFromStanding(fx, &plan, &foot, &why)) << why;
   const planner::FootSchedule s = plan.solution.schedule(foot);
   const double t_next = 0.5 * (s.lift_off + s.touchdown);
   const Vec3 swing = plan.sample(t_next).foot_position[static_cast<size_t>(foot)];
@@ -491,7 +494,8 @@ TEST(RecedingHorizon, ASwingBelowTheNewTerrainIsLiftedOntoItsSurface) {
   const auto boxed = std::make_shared<terrain::BoxTerrain>(0.0, std::vector<terrain::Box>{box});
   const mpc::Measurement now = mpc::measurementOnPlan(plan, t_next - 0.05);
   const planner::BaseState predicted = mpc::predictBase(plan, t_next, now, mpc::PredictionGains{});
-  goal = mpc::segmentGoal(predicted, user_goal, mpc::SegmentLimits{}, &clamped);
+  bool clamped = false;
+  const planner::Goal goal = mpc::segmentGoal(predicted, mpc::UserGoal{kGoalAheadM, 0.0, 0.0}, mpc::SegmentLimits{}, &clamped);
   const planner::Task next = mpc::nextTask(&plan, t_next, now, predicted, goal, boxed, fx.gait, fx.model, fx.params);
   const planner::FootState& f = next.feet[static_cast<size_t>(foot)];
   ASSERT_EQ(f.phase, planner::FootPhase::kSwing);

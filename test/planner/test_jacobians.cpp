@@ -200,6 +200,44 @@ std::vector<double> lagrangianGradient(const TrajectoryProblem& p, const std::ve
   for (size_t k = 0; k < vals.size(); ++k) grad[p.jacobianCols()[k]] += lambda[p.jacobianRows()[k]] * vals[k];
   return grad;
 }
+
+// The curvature of rows [begin, begin + count) alone (random multipliers there, zero elsewhere,
+// no cost) against central differences of the analytic Lagrangian gradient: the worst relative
+// error inside the Hessian's pattern, the largest difference outside it, and the largest entry.
+struct RowHessianCheck {
+  double worst = 0.0, outside = 0.0, largest = 0.0;
+};
+RowHessianCheck checkRowHessian(const TrajectoryProblem& p, const std::vector<double>& x0, int begin, int count,
+                                std::mt19937& rng) {
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::vector<double> lambda(p.numConstraints(), 0.0);
+  for (int r = begin; r < begin + count; ++r) lambda[r] = n01(rng);
+  std::vector<double> vals(p.hessianNonZeros());
+  p.hessianValues(x0.data(), 0.0, lambda.data(), vals.data());
+  std::map<std::pair<int, int>, double> H;
+  for (size_t k = 0; k < vals.size(); ++k) H[{p.hessianRows()[k], p.hessianCols()[k]}] += vals[k];
+  RowHessianCheck c;
+  auto x = x0;
+  for (size_t j = 0; j < x0.size(); ++j) {
+    const double h = 1e-6 * std::max(1.0, std::abs(x0[j]));
+    x[j] = x0[j] + h;
+    const auto gp = lagrangianGradient(p, x, 0.0, lambda);
+    x[j] = x0[j] - h;
+    const auto gm = lagrangianGradient(p, x, 0.0, lambda);
+    x[j] = x0[j];
+    for (size_t i = j; i < x0.size(); ++i) {
+      const double fd = (gp[i] - gm[i]) / (2 * h);
+      c.largest = std::max(c.largest, std::abs(fd));
+      auto it = H.find({static_cast<int>(i), static_cast<int>(j)});
+      if (it == H.end()) {
+        c.outside = std::max(c.outside, std::abs(fd));
+        continue;
+      }
+      c.worst = std::max(c.worst, std::abs(it->second - fd) / std::max(1.0, std::abs(fd)));
+    }
+  }
+  return c;
+}
 }  // namespace
 
 TEST(PlannerHessian, MatchesFiniteDifferencesOfTheLagrangianGradient) {
@@ -283,39 +321,13 @@ TEST(PlannerSwingPath, RowsMatchFiniteDifferencesOnARampAndAreAbsentOnFlatGround
   ASSERT_NE(rows, nullptr);
   EXPECT_EQ(rows->count, 2 * (11 + 10)) << "the two front feet swing over the edge (path and shank rows), the hind feet stay on flat ground";
   std::mt19937 rng(5);
-  std::normal_distribution<double> n01(0.0, 1.0);
   for (int trial = 0; trial < 3; ++trial) {
     const auto x0 = randomPoint(p, rng);
     const JacCheck c = checkJacobian(p, x0);
     EXPECT_LE(c.max_rel, 1e-6) << c.where;
     EXPECT_LE(c.outside_pattern, 1e-7);
     // Curvature of the swing path rows alone (multipliers on the other rows zero): exact.
-    std::vector<double> lambda(p.numConstraints(), 0.0);
-    for (int r = rows->begin; r < rows->begin + rows->count; ++r) lambda[r] = n01(rng);
-    std::vector<double> vals(p.hessianNonZeros());
-    p.hessianValues(x0.data(), 0.0, lambda.data(), vals.data());
-    std::map<std::pair<int, int>, double> H;
-    for (size_t k = 0; k < vals.size(); ++k) H[{p.hessianRows()[k], p.hessianCols()[k]}] += vals[k];
-    double worst = 0.0, outside = 0.0, largest = 0.0;
-    auto x = x0;
-    for (size_t j = 0; j < x0.size(); ++j) {
-      const double h = 1e-6 * std::max(1.0, std::abs(x0[j]));
-      x[j] = x0[j] + h;
-      const auto gp = lagrangianGradient(p, x, 0.0, lambda);
-      x[j] = x0[j] - h;
-      const auto gm = lagrangianGradient(p, x, 0.0, lambda);
-      x[j] = x0[j];
-      for (size_t i = j; i < x0.size(); ++i) {
-        const double fd = (gp[i] - gm[i]) / (2 * h);
-        largest = std::max(largest, std::abs(fd));
-        auto it = H.find({static_cast<int>(i), static_cast<int>(j)});
-        if (it == H.end()) {
-          outside = std::max(outside, std::abs(fd));
-          continue;
-        }
-        worst = std::max(worst, std::abs(it->second - fd) / std::max(1.0, std::abs(fd)));
-      }
-    }
+    const auto [worst, outside, largest] = checkRowHessian(p, x0, rows->begin, rows->count, rng);
     EXPECT_GT(largest, 1e-2) << "the ramp gives the rows curvature";
     EXPECT_LE(worst, 1e-5) << (down ? "down" : "up");
     EXPECT_LE(outside, 1e-6) << (down ? "down" : "up");
@@ -362,38 +374,12 @@ TEST(PlannerLegReach, RowsMatchFiniteDifferencesAndTheHipToFootDistance) {
     }
 
     std::mt19937 rng(29);
-    std::normal_distribution<double> n01(0.0, 1.0);
     for (int trial = 0; trial < 2; ++trial) {
       const auto x0 = randomPoint(p, rng);
       const JacCheck c = checkJacobian(p, x0);
       EXPECT_LE(c.max_rel, 1e-6) << name << ": " << c.where;
       EXPECT_LE(c.outside_pattern, 1e-7) << name;
-      std::vector<double> lambda(p.numConstraints(), 0.0);
-      for (int r = rows->begin; r < rows->begin + rows->count; ++r) lambda[r] = n01(rng);
-      std::vector<double> vals(p.hessianNonZeros());
-      p.hessianValues(x0.data(), 0.0, lambda.data(), vals.data());
-      std::map<std::pair<int, int>, double> H;
-      for (size_t k = 0; k < vals.size(); ++k) H[{p.hessianRows()[k], p.hessianCols()[k]}] += vals[k];
-      double worst = 0.0, outside = 0.0, largest = 0.0;
-      auto x = x0;
-      for (size_t j = 0; j < x0.size(); ++j) {
-        const double h = 1e-6 * std::max(1.0, std::abs(x0[j]));
-        x[j] = x0[j] + h;
-        const auto gp = lagrangianGradient(p, x, 0.0, lambda);
-        x[j] = x0[j] - h;
-        const auto gm = lagrangianGradient(p, x, 0.0, lambda);
-        x[j] = x0[j];
-        for (size_t i = j; i < x0.size(); ++i) {
-          const double fd = (gp[i] - gm[i]) / (2 * h);
-          largest = std::max(largest, std::abs(fd));
-          auto it = H.find({static_cast<int>(i), static_cast<int>(j)});
-          if (it == H.end()) {
-            outside = std::max(outside, std::abs(fd));
-            continue;
-          }
-          worst = std::max(worst, std::abs(it->second - fd) / std::max(1.0, std::abs(fd)));
-        }
-      }
+      const auto [worst, outside, largest] = checkRowHessian(p, x0, rows->begin, rows->count, rng);
       EXPECT_GT(largest, 1e-2) << name << ": the rows have curvature";
       EXPECT_LE(worst, 1e-5) << name;
       EXPECT_LE(outside, 1e-6) << name;

@@ -90,27 +90,17 @@ TEST(WalkGait, WalkGoesDownATwentyCentimetreStepWithoutAFall) {
 // the executed ones (the measured feet in mid-stance, tracking CSV). Since 47feab8 lockstep
 // perceiving runs repeat (the same digest twice), so each of these is one deterministic run.
 namespace {
-// edges: the true edges' x (each across the whole width) the executed footholds are checked against.
-void expectPerceivingStepRun(const std::string& scenario_file, const std::string& gait, double duration,
-                             const std::vector<double>& edges, const std::string& what, const std::string& extra = "") {
-  const std::string dir = std::string(STRIDE_BINARY_DIR) + "/test_walk_gait_" + std::to_string(getpid()) + "_" + gait + "_" + what;
-  const SilRun r = sil("--scenario " + scenario(scenario_file) + " --gait " + gait + " --duration " + std::to_string(duration) +
-                       " --stop-on-fall --artifacts " + dir + extra);
-  ASSERT_EQ(r.rc, 0) << r.out;
+// What every perceiving run over steps must show: printed in one line, then asserted. Footholds:
+// at least min_planned planned and min_executed executed ones, none closer than min_edge to an
+// edge (planned_edge / executed_edge: the runs' minima).
+void expectPerceivingRunSucceeded(const SilRun& r, const std::string& label, double planned_edge, int executed,
+                                  double executed_edge, double min_edge, int min_planned, int min_executed) {
   const auto& j = r.report;
   const auto& o = j["onboard"];
-  const double planned_edge =
-      o["min_planned_foothold_edge_distance_m"].is_number() ? o["min_planned_foothold_edge_distance_m"].get<double>() : -1.0;
-  double executed_edge = 1e9;
-  int executed = 0;
-  for (const auto& p : executedFootholds(dir + "/tracking.csv")) {
-    for (const double edge_x : edges) executed_edge = std::min(executed_edge, std::abs(p[0] - edge_x));
-    ++executed;
-  }
-  std::printf("%s %s 0.20 m perceiving: reached %d at %s s, fell %d (%s at %s s), final %s, cycles %d replans %d fallbacks %d, "
-              "map uses %d, map RMSE off edges %.4f m | footholds: planned %d, min distance to the edge %.3f m; executed %d, "
+  std::printf("%s perceiving: reached %d at %s s, fell %d (%s at %s s), final %s, cycles %d replans %d fallbacks %d, "
+              "map uses %d, map RMSE off edges %.4f m | footholds: planned %d, min distance to an edge %.3f m; executed %d, "
               "min %.3f m | solve p50 %.0f ms, wall %.0f s\n",
-              gait.c_str(), what.c_str(), j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
+              label.c_str(), j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
               j.value("fell_reason", "").c_str(), j["sim"]["fell_time_s"].dump().c_str(), j["sim"]["final_base"].dump().c_str(),
               o.value("mpc_cycles", 0), j.value("replans", 0), j.value("fallbacks", 0), o.value("map_uses", 0),
               o["map_check"].value("rmse_off_edges_m", -1.0), o.value("planned_footholds", 0), planned_edge, executed, executed_edge,
@@ -121,13 +111,32 @@ void expectPerceivingStepRun(const std::string& scenario_file, const std::string
   EXPECT_LE(o["map_check"].value("rmse_off_edges_m", 1.0), 0.01);
   EXPECT_FALSE(j.value("fell", true)) << j.value("fell_reason", "");
   EXPECT_TRUE(j.value("reached_goal", false)) << "final base " << j["sim"]["final_base"].dump();
-  EXPECT_GT(o.value("planned_footholds", 0), 20);
-  EXPECT_GE(planned_edge, 0.03) << "planned footholds at least 3 cm from the edge";
-  EXPECT_GT(executed, 40);
-  EXPECT_GE(executed_edge, 0.03) << "executed footholds at least 3 cm from the edge";
+  EXPECT_GT(o.value("planned_footholds", 0), min_planned);
+  EXPECT_GE(planned_edge, min_edge) << "planned footholds' distance from an edge";
+  EXPECT_GT(executed, min_executed);
+  EXPECT_GE(executed_edge, min_edge) << "executed footholds' distance from an edge";
   const int cycles = o.value("mpc_cycles", 0);
   EXPECT_EQ(j.value("replans", 0) + j.value("fallbacks", 0), cycles);
   EXPECT_LE(j.value("fallbacks", 999), cycles / 10) << "under 10% of the cycles fall back";
+}
+
+// edges: the true edges' x (each across the whole width) the executed footholds are checked against.
+void expectPerceivingStepRun(const std::string& scenario_file, const std::string& gait, double duration,
+                             const std::vector<double>& edges, const std::string& what, const std::string& extra = "") {
+  const std::string dir = std::string(STRIDE_BINARY_DIR) + "/test_walk_gait_" + std::to_string(getpid()) + "_" + gait + "_" + what;
+  const SilRun r = sil("--scenario " + scenario(scenario_file) + " --gait " + gait + " --duration " + std::to_string(duration) +
+                       " --stop-on-fall --artifacts " + dir + extra);
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto& o = r.report["onboard"];
+  const double planned_edge =
+      o["min_planned_foothold_edge_distance_m"].is_number() ? o["min_planned_foothold_edge_distance_m"].get<double>() : -1.0;
+  double executed_edge = 1e9;
+  int executed = 0;
+  for (const auto& p : executedFootholds(dir + "/tracking.csv")) {
+    for (const double edge_x : edges) executed_edge = std::min(executed_edge, std::abs(p[0] - edge_x));
+    ++executed;
+  }
+  expectPerceivingRunSucceeded(r, gait + " " + what + " 0.20 m", planned_edge, executed, executed_edge, 0.03, 20, 40);
 }
 }  // namespace
 
@@ -200,33 +209,13 @@ void expectPerceivingCourseRun(int seed, double duration, double min_edge) {
   const std::string file = "stepping_course_walk_" + std::to_string(seed) + ".yaml";
   const SilRun r = sil("--scenario " + scenario(file) + " --duration " + std::to_string(duration) + " --stop-on-fall" + kCourseWalkFlags);
   ASSERT_EQ(r.rc, 0) << r.out;
-  const auto& j = r.report;
-  const auto& o = j["onboard"];
+  const auto& o = r.report["onboard"];
   auto number = [&](const char* key) { return o[key].is_number() ? o[key].get<double>() : -1.0; };
   const double planned_edge = number("min_planned_foothold_edge_distance_m");
   const double executed_edge = number("min_executed_foothold_edge_distance_m");
-  std::printf("walk course seed %d perceiving: reached %d at %s s, fell %d (%s at %s s), final %s, cycles %d replans %d "
-              "fallbacks %d, map uses %d, map RMSE off edges %.4f m | footholds: planned %d, min distance to an edge %.3f m; "
-              "executed %d, min %.3f m | solve p50 %.0f ms, wall %.0f s\n",
-              seed, j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),
-              j.value("fell_reason", "").c_str(), j["sim"]["fell_time_s"].dump().c_str(), j["sim"]["final_base"].dump().c_str(),
-              o.value("mpc_cycles", 0), j.value("replans", 0), j.value("fallbacks", 0), o.value("map_uses", 0),
-              o["map_check"].value("rmse_off_edges_m", -1.0), o.value("planned_footholds", 0), planned_edge,
-              o.value("executed_footholds", 0), executed_edge, j["solve_ms"].value("p50", 0.0), j.value("wall_time_s", 0.0));
-  EXPECT_EQ(j.value("gait", ""), "walk");
-  EXPECT_EQ(o.value("perception", ""), "on");
-  EXPECT_NE(o.value("terrain", "").find("height map"), std::string::npos);
-  EXPECT_GE(o.value("map_uses", 0), o.value("mpc_cycles", 1 << 30)) << "every MPC cycle planned on the perceived map";
-  EXPECT_LE(o["map_check"].value("rmse_off_edges_m", 1.0), 0.01);
-  EXPECT_FALSE(j.value("fell", true)) << j.value("fell_reason", "");
-  EXPECT_TRUE(j.value("reached_goal", false)) << "final base " << j["sim"]["final_base"].dump();
-  EXPECT_GT(o.value("planned_footholds", 0), 40);
-  EXPECT_GE(planned_edge, min_edge) << "planned footholds' distance from an edge";
-  EXPECT_GT(o.value("executed_footholds", 0), 80);
-  EXPECT_GE(executed_edge, min_edge) << "executed footholds' distance from an edge";
-  const int cycles = o.value("mpc_cycles", 0);
-  EXPECT_EQ(j.value("replans", 0) + j.value("fallbacks", 0), cycles);
-  EXPECT_LE(j.value("fallbacks", 999), cycles / 10) << "under 10% of the cycles fall back";
+  EXPECT_EQ(r.report.value("gait", ""), "walk");
+  expectPerceivingRunSucceeded(r, "walk course seed " + std::to_string(seed), planned_edge, o.value("executed_footholds", 0),
+                               executed_edge, min_edge, 40, 80);
 }
 }  // namespace
 

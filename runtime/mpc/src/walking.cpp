@@ -50,7 +50,8 @@ planner::PlannerModel plannerModelFor(const robot::RobotDescription& robot, cons
   return m;
 }
 
-GaitPreset presetWithMapParams(const WalkingOptions& options) {
+// The gait preset with the options' overrides: rate, map parameters, goal speed.
+GaitPreset presetFor(const WalkingOptions& options) {
   GaitPreset p = gaitPreset(options.scenario.gait, options.rate_hz > 0 ? options.rate_hz : options.scenario.mpc_hz.value_or(0.0));
   for (const auto& [name, value] : options.map_params) setMapParam(p, name, value);
   if (options.max_speed_mps > 0.0) p.max_speed_mps = options.max_speed_mps;
@@ -62,7 +63,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
     : options_(options),
       robot_(robot),
       clock_(clock),
-      preset_(presetWithMapParams(options)),
+      preset_(presetFor(options)),
       model_(plannerModelFor(robot, preset_)),
       terrain_(terrainOf(options.scenario)) {
   if (options_.scenario.gait == scenario::Gait::Stand) throw std::invalid_argument("WalkingStack: gait 'stand' plans nothing");

@@ -2,6 +2,8 @@
 // the command line's errors. Each run is a few seconds of wall time.
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
+#include <stride_lcm/joint_command_t.hpp>
+#include <stride_lcm/robot_state_t.hpp>
 #include <stride_lcm/timing_stats_t.hpp>
 
 #include <gtest/gtest.h>
@@ -13,6 +15,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -144,10 +147,19 @@ TEST(Sil, RecordsTheRunWithTimingTelemetry) {
   lcm::LogFile f(log, "r");
   ASSERT_TRUE(f.good());
   std::map<std::string, int> count;
+  std::set<std::int64_t> state_seqs, command_seqs;
   int wbc_windows = 0;
   while (const lcm::LogEvent* e = f.readNextEvent()) {
     ++count[e->channel];
-    if (e->channel == "STRIDE_TIMING") {
+    if (e->channel == "STRIDE_STATE") {
+      stride_lcm::robot_state_t m;
+      ASSERT_GE(m.decode(e->data, 0, e->datalen), 0);
+      state_seqs.insert(m.seq);
+    } else if (e->channel == "STRIDE_COMMAND") {
+      stride_lcm::joint_command_t m;
+      ASSERT_GE(m.decode(e->data, 0, e->datalen), 0);
+      command_seqs.insert(m.seq);
+    } else if (e->channel == "STRIDE_TIMING") {
       stride_lcm::timing_stats_t m;
       ASSERT_GE(m.decode(e->data, 0, e->datalen), 0);
       if (m.thread_name == "wbc") {
@@ -158,11 +170,64 @@ TEST(Sil, RecordsTheRunWithTimingTelemetry) {
       }
     }
   }
-  EXPECT_GE(count["STRIDE_STATE"], 1001);
-  EXPECT_GE(count["STRIDE_COMMAND"], 1000);
+  // Nothing lost: every state the sim sent (seq 0-1000) and every command (seq 1-1001). lcm-logger
+  // lost bursts of 30 here under ctest -j2 (its 30-message queue); stride_record does not.
+  const std::int64_t ticks = r.report["sim"]["ticks"].get<std::int64_t>();
+  EXPECT_EQ(ticks, 1000);
+  EXPECT_EQ(static_cast<std::int64_t>(state_seqs.size()), ticks + 1);
+  EXPECT_EQ(*state_seqs.begin(), 0);
+  EXPECT_EQ(*state_seqs.rbegin(), ticks);
+  EXPECT_EQ(static_cast<std::int64_t>(command_seqs.size()), r.report["onboard"]["commands_sent"].get<std::int64_t>());
+  EXPECT_GE(static_cast<std::int64_t>(command_seqs.size()), ticks);
+  EXPECT_EQ(*command_seqs.rbegin() - *command_seqs.begin() + 1, static_cast<std::int64_t>(command_seqs.size()));
   EXPECT_GE(wbc_windows, 2);  // one per second of sim time, and the final one
   EXPECT_GE(count["STRIDE_TIMING_SAMPLES"], 2);
+  // The recorder's own count is the file's.
+  const auto& rec = r.report["log_recording"];
+  ASSERT_TRUE(rec.is_object()) << r.report.dump();
+  int events = 0;
+  for (const auto& [ch, n] : count) {
+    events += n;
+    EXPECT_EQ(rec["by_channel"][ch]["events"].get<int>(), n) << ch;
+  }
+  EXPECT_EQ(rec["events"].get<int>(), events);
+  EXPECT_FALSE(rec["write_failed"].get<bool>());
   std::remove(log.c_str());
+}
+
+TEST(Sil, RecorderCommandLineErrorsAreClear) {
+  auto run = [](const std::string& args) {
+    SilRun r;
+    FILE* p = popen((std::string(STRIDE_BINARY_DIR) + "/bin/stride_record " + args + " 2>&1").c_str(), "r");
+    if (!p) return r;
+    std::array<char, 4096> buf;
+    while (fgets(buf.data(), static_cast<int>(buf.size()), p)) r.out += buf.data();
+    const int st = pclose(p);
+    r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return r;
+  };
+  SilRun r = run("");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--out PATH is required"), std::string::npos) << r.out;
+  r = run("--out x.lcm --bogus");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("unknown option '--bogus'"), std::string::npos) << r.out;
+  r = run("--out x.lcm --rt-priority 120");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--rt-priority"), std::string::npos) << r.out;
+  const std::string existing = std::string(STRIDE_BINARY_DIR) + "/recorder_existing_" + std::to_string(getpid()) + ".lcm";
+  std::ofstream(existing) << "keep";
+  r = run("--out " + existing);
+  EXPECT_EQ(r.rc, 6);
+  EXPECT_NE(r.out.find("exists (use --force"), std::string::npos) << r.out;
+  std::ifstream kept(existing);
+  std::string content;
+  kept >> content;
+  EXPECT_EQ(content, "keep");  // not overwritten
+  std::remove(existing.c_str());
+  r = run("--out /nonexistent_dir/x.lcm");
+  EXPECT_EQ(r.rc, 6);
+  EXPECT_NE(r.out.find("cannot write /nonexistent_dir/x.lcm"), std::string::npos) << r.out;
 }
 
 TEST(Sil, RealTimeModeStands) {

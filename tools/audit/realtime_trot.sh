@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The real-time timing audit of issue #8: stride_sim free-running (SCHED_FIFO 70, as a robot's
 # driver would be) and stride_onboard --gait trot
-# on the steady clock (SCHED_FIFO, WBC pinned to one CPU, MPC to the other), lcm-logger recording
+# on the steady clock (SCHED_FIFO, WBC pinned to one CPU, MPC to the other), stride_record recording
 # everything, then stride_audit of the log. --hog adds a busy loop on the MPC's CPU (the core the
 # WBC is not on). All LCM stays in a private network namespace. The robot trots straight ahead
 # for the whole run (scenarios/realtime_audit.yaml: the goal is beyond 60 s of trotting), so the
@@ -16,7 +16,7 @@
 # (--no-pin-mpc: the MPC and perception threads are not pinned; the walking stack pins perception
 # to the MPC's CPU, where it waits behind the MPC's solves.)
 #
-# Writes DIR/run.lcmlog, DIR/sim.json, DIR/onboard.json, DIR/audit/ (stride_audit's JSON and PNGs)
+# Writes DIR/run.lcmlog (DIR/record.json: what was recorded), DIR/sim.json, DIR/onboard.json, DIR/audit/ (stride_audit's JSON and PNGs)
 # and prints the WBC figures.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -100,7 +100,9 @@ unshare -n bash -c '
   # The recorder is measurement apparatus: on the other CPU, off the WBC'"'"'s, at SCHED_FIFO 61, just
   # above the MPC: below it, it waited out each solve and its LCM receive buffer overflowed (4-7
   # states lost every 100 ms); its own work is small.
-  taskset -c "$other_cpu" chrt -f 61 lcm-logger --lcm-url="$url&recv_buf_size=4194304" --quiet "$out/run.lcmlog" & logger=$!
+  # stride_record, not lcm-logger: no 30-message queue to overflow when its handler stalls.
+  taskset -c "$other_cpu" chrt -f 61 "$build/bin/stride_record" --lcm-url "$url&recv_buf_size=4194304" --force \
+      --out "$out/run.lcmlog" > "$out/record.json" & logger=$!
   hog_pid=""
   if [ "$hog" = 1 ]; then
     taskset -c "$other_cpu" bash -c "while :; do :; done" & hog_pid=$!

@@ -5,5 +5,5 @@ target_link_libraries(stride_sil PRIVATE stride_scenario stride_lcm_types LCM::l
                       Threads::Threads)
 target_compile_definitions(stride_sil PRIVATE STRIDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 stride_target_warnings(stride_sil)
-# It starts these two.
-add_dependencies(stride_sil stride_sim stride_onboard)
+# It starts these (the recorder with --log).
+add_dependencies(stride_sil stride_sim stride_onboard stride_record)

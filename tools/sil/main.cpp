@@ -59,7 +59,7 @@ const char* kUsage =
     "                                in-solver updates moved the target, iterations, outcome)\n"
     "  --duration S                  sim time (default: the scenario's duration_s)\n"
     "  --seed N                      sensor-noise seed for the simulator\n"
-    "  --log PATH                    record all LCM traffic with lcm-logger\n"
+    "  --log PATH                    record all LCM traffic to PATH with stride_record (no drops)\n"
     "  --report PATH                 also write the JSON report there\n"
     "  --initial stand|crouch        initial pose (default stand; crouch: stand up first)\n"
     "  --lcm-url URL                 default udpm://239.255.76.67:<7700 + pid % 10000>?ttl=0&recv_buf_size=4194304\n"
@@ -321,20 +321,10 @@ int main(int argc, char** argv) {
   Child logger;
   bool have_logger = false;
   if (!args.log.empty()) {
-    if (access("/usr/bin/lcm-logger", X_OK) != 0) {
-      std::cerr << "stride_sil: --log needs lcm-logger (Debian package liblcm-bin)\n";
-      return 6;
-    }
-    logger = spawn({"/usr/bin/lcm-logger", "--lcm-url=" + url, "--force", "--flush-interval=10", args.log}, false);
+    // stride_record, not lcm-logger: lcm-logger keeps LCM's 30-message subscription queue and
+    // lost bursts of 30 states and commands under ctest -j2, even at SCHED_FIFO.
+    logger = spawn({binPath("stride_record"), "--lcm-url", url, "--force", "--rt-priority", "1", "--out", args.log}, true);
     have_logger = true;
-    // The recorder must keep up with a lockstep run that goes as fast as the machine allows: at
-    // the default policy, under ctest -j2, it lost 1 of 1001 states (LCM drops what a slow handler
-    // leaves queued). SCHED_FIFO 1 puts it above every default-policy thread; else nice -10.
-    sched_param sp{};
-    sp.sched_priority = 1;
-    if (sched_setscheduler(logger.pid, SCHED_FIFO, &sp) != 0 && setpriority(PRIO_PROCESS, static_cast<id_t>(logger.pid), -10) != 0)
-      std::cerr << "stride_sil: lcm-logger keeps the default priority (" << std::strerror(errno)
-                << "); on a loaded machine it may drop messages\n";
     // Wait until the logger records (a probe message shows up in its file), so the run's first
     // state is in the log.
     lcm::LCM probe(url);
@@ -347,7 +337,7 @@ int main(int argc, char** argv) {
       ready = f && f.tellg() > 0;
     }
     if (!ready) {
-      std::cerr << "stride_sil: lcm-logger did not start recording to " << args.log << "\n";
+      std::cerr << "stride_sil: stride_record did not start recording to " << args.log << "\n";
       kill(logger.pid, SIGINT);
       waitpid(logger.pid, &logger.status, 0);
       return 6;
@@ -430,19 +420,9 @@ int main(int argc, char** argv) {
     inject_thread.join();
   }
   if (have_logger) {
-    // lcm-logger may still be draining its socket: stop it only once the log has stopped growing
-    // (200 ms without change, at most 10 s), so the log holds the whole run on a loaded machine.
-    std::uintmax_t last_size = 0;
-    int still = 0;
-    for (int i = 0; i < 200 && still < 4; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      std::error_code ec;
-      const std::uintmax_t size = std::filesystem::file_size(args.log, ec);
-      still = (!ec && size == last_size) ? still + 1 : 0;
-      last_size = ec ? 0 : size;
-    }
+    // The recorder drains what is still queued after SIGINT (until 0.2 s without a message).
     kill(logger.pid, SIGINT);
-    waitpid(logger.pid, &logger.status, 0);
+    collect({&logger}, 30.0);
   }
 
   const auto sim_json = lastJsonLine(sim.out);
@@ -528,7 +508,12 @@ int main(int argc, char** argv) {
   }
   if (args.stop_commands_at) r["stop_commands_at_s"] = *args.stop_commands_at;
   r["lcm_url"] = url;
-  if (!args.log.empty()) r["log"] = args.log;
+  if (!args.log.empty()) {
+    r["log"] = args.log;
+    // What the recorder wrote, per channel (its own count: a check of the file, not of the run).
+    const auto rec = lastJsonLine(logger.out);
+    r["log_recording"] = rec ? *rec : nlohmann::json(nullptr);
+  }
   r["sim"] = s;
   r["onboard"] = o;
   const std::string line = r.dump();

@@ -265,3 +265,97 @@ TEST(BadTasks, AHardButValidTaskNeverReturnsASilentlyInfeasiblePlan) {
   // The reported violation is the real one at the returned point.
   EXPECT_NEAR(r.stats.final_inf_pr, p.maxViolation(r.point.x.data()), 1e-12);
 }
+
+// Foothold keep-outs (PlannerParams::foothold_keep_out): on the trot case's flat ground a box edge
+// is put 2 cm ahead of LF's guessed new foothold (and so across RF's path too). The rows are placed
+// from the guess on the guess's side with the edge's normal, are linear (FD-checked), and the
+// solved footholds keep the margin; without them the solve leaves LF within 2 cm of the edge.
+TEST(SolveApi, FootholdKeepOutsHoldNewFootholdsOffATerrainEdge) {
+  auto tf = test::loadCase("trot_1.2s_flat");
+  PlannerParams params;
+  params.foothold_keep_out = 0.05;
+  // Where LF's new foothold is guessed on flat ground.
+  double lf_x = 0.0;
+  {
+    TrajectoryProblem flat(test::robotModel(), params, tf.task);
+    const auto x = init::naiveGuess(flat);
+    lf_x = x[static_cast<size_t>(flat.layout()->footVar(0, foot_var::kStance2Pos))];
+    EXPECT_TRUE(flat.placeFootholdKeepOuts(x.data()).empty()) << "flat ground: no edges";
+  }
+  const double edge_x = lf_x + 0.02;
+  const double ground = tf.task.terrain->height(lf_x, 0.0);
+  terrain::Box box;
+  box.center = Eigen::Vector3d(edge_x + 1.0, 0.0, ground + 0.04);
+  box.size = Eigen::Vector3d(2.0, 4.0, 0.08);
+  tf.task.terrain = std::make_shared<terrain::BoxTerrain>(ground, std::vector<terrain::Box>{box}, 0.01);
+
+  auto solveWith = [&](double keep_out, std::vector<FootholdKeepOut>* placed) {
+    PlannerParams pp;
+    pp.foothold_keep_out = keep_out;
+    TrajectoryProblem p(test::robotModel(), pp, tf.task);
+    const auto x0 = init::naiveGuess(p);
+    if (placed) *placed = p.placeFootholdKeepOuts(x0.data());
+    SolverOptions o = coldStartOptions();
+    o.max_iterations = 300;
+    const SolveResult r = solve(p, x0, o);
+    EXPECT_TRUE(r.stats.converged) << r.stats.status << " inf_pr " << r.stats.final_inf_pr << " in " << r.stats.worst_group;
+    std::array<double, kNumFeet> x2{};
+    for (int i = 0; i < kNumFeet; ++i) x2[static_cast<size_t>(i)] = r.point.x[static_cast<size_t>(p.layout()->footVar(i, foot_var::kStance2Pos))];
+    return x2;
+  };
+  std::vector<FootholdKeepOut> placed;
+  const auto with = solveWith(0.05, &placed);
+  const auto without = solveWith(0.0, nullptr);
+  ASSERT_FALSE(placed.empty());
+  bool lf = false;
+  for (const FootholdKeepOut& k : placed) {
+    EXPECT_NEAR(k.edge_point.x(), edge_x, 0.01) << "the edge found where the box starts";
+    EXPECT_NEAR(std::abs(k.normal.x()), 1.0, 1e-6) << "the edge's normal";
+    EXPECT_NEAR(k.normal.y(), 0.0, 1e-6);
+    if (k.foot == 0) {
+      lf = true;
+      EXPECT_LT(k.normal.x(), 0.0) << "LF's guess is before the edge: kept before it";
+    }
+    // Solved: on the guess's side, at least the margin from the edge (a foot guessed past it stays past it).
+    const Vec2 p2(with[static_cast<size_t>(k.foot)], k.edge_point.y());
+    EXPECT_GE(k.normal.dot(p2 - k.edge_point), 0.05 - 2e-3) << "foot " << k.foot;
+  }
+  EXPECT_TRUE(lf) << "LF's foothold, 2 cm before the edge, gets a keep-out";
+  std::printf("keep-outs %zu; LF foothold %.3f m before the edge with them, %.3f m without\n", placed.size(),
+              edge_x - with[0], edge_x - without[0]);
+  // Without them LF lands elsewhere (measured: 7.5 cm onto the box), so the rows did the work.
+  EXPECT_GT(std::abs(with[0] - without[0]), 0.02);
+
+  // Linear rows: FD Jacobian of the whole problem with them placed, and bounds only where placed.
+  PlannerParams pp;
+  pp.foothold_keep_out = 0.05;
+  TrajectoryProblem p(test::robotModel(), pp, tf.task);
+  const auto x0 = init::naiveGuess(p);
+  std::vector<double> lo(p.numConstraints()), hi(p.numConstraints());
+  p.constraintBounds(lo.data(), hi.data());
+  const RowGroup* rows = nullptr;
+  for (const auto& g : p.rowGroups())
+    if (g.name == "foothold_keep_out") rows = &g;
+  ASSERT_NE(rows, nullptr);
+  EXPECT_EQ(rows->count, 16);
+  for (int r = rows->begin; r < rows->begin + rows->count; ++r) EXPECT_LT(lo[static_cast<size_t>(r)], -1e19) << "free until placed";
+  const size_t n = p.placeFootholdKeepOuts(x0.data()).size();
+  p.constraintBounds(lo.data(), hi.data());
+  size_t bounded = 0;
+  for (int r = rows->begin; r < rows->begin + rows->count; ++r) bounded += lo[static_cast<size_t>(r)] > -1e19;
+  EXPECT_EQ(bounded, n);
+  std::vector<double> vals(p.jacobianRows().size()), gp(p.numConstraints()), gm(p.numConstraints());
+  p.jacobianValues(x0.data(), vals.data());
+  double worst = 0.0;
+  for (size_t k = 0; k < vals.size(); ++k) {
+    const int r = p.jacobianRows()[k], c = p.jacobianCols()[k];
+    if (r < rows->begin || r >= rows->begin + rows->count) continue;
+    auto x = x0;
+    x[static_cast<size_t>(c)] += 1e-6;
+    p.constraints(x.data(), gp.data());
+    x[static_cast<size_t>(c)] -= 2e-6;
+    p.constraints(x.data(), gm.data());
+    worst = std::max(worst, std::abs((gp[static_cast<size_t>(r)] - gm[static_cast<size_t>(r)]) / 2e-6 - vals[k]));
+  }
+  EXPECT_LE(worst, 1e-8);
+}

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -301,6 +302,10 @@ struct TrajectoryProblem::Impl {
   }
   int row_init_base = 0, row_init_feet = 0, row_goal = 0, num_goal = 0, row_acc = 0, row_dyn = 0, row_rom = 0,
       row_terrain = 0, row_clear = 0, row_force = 0, row_dur = 0, row_swing_path = 0, num_rows = 0;
+  static constexpr int kKeepOutsPerFoot = 4;
+  int row_keep_out = 0, num_keep_out_rows = 0;
+  std::vector<FootholdKeepOut> keep_out_slots;  // slot k: foot k / kKeepOutsPerFoot; normal 0 when unused
+  std::vector<FootholdKeepOut> keep_outs;        // the placed ones
   detail::SwingPathRows swing_path;
   std::vector<double> g_lo, g_hi, x_lo, x_hi;
   std::array<double, 12> base_target{};
@@ -507,6 +512,12 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
   I.row_dur = group("phase_durations", kNumFeet);
   I.swing_path.build(*L, task, I.p2_ref);
   I.row_swing_path = group("swing_path", I.swing_path.numRows());
+  if (params.foothold_keep_out > 0.0) {
+    I.num_keep_out_rows = Impl::kKeepOutsPerFoot * kNumFeet;
+    I.row_keep_out = group("foothold_keep_out", I.num_keep_out_rows);
+    I.keep_out_slots.resize(static_cast<size_t>(I.num_keep_out_rows));
+    for (int k = 0; k < I.num_keep_out_rows; ++k) I.keep_out_slots[static_cast<size_t>(k)].foot = k / Impl::kKeepOutsPerFoot;
+  }
   I.num_rows = num_rows_ = row;
 
   // Constraint bounds.
@@ -526,6 +537,10 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
     I.g_hi[I.row_clear + 3 * i] = I.swing_path.active(i) ? kInf : params.max_apex_height;
   }
   I.swing_path.bounds(I.g_lo.data() + I.row_swing_path, I.g_hi.data() + I.row_swing_path);
+  for (int r = I.row_keep_out; r < I.row_keep_out + I.num_keep_out_rows; ++r) {
+    I.g_lo[r] = -kInf;
+    I.g_hi[r] = kInf;
+  }
   for (int k = 0; k < num_force_nodes; ++k) {
     const int r = I.row_force + 5 * k;
     I.g_lo[r] = 0.0;
@@ -706,6 +721,91 @@ void TrajectoryProblem::constraintBounds(double* lower, double* upper) const {
   std::copy(impl_->g_lo.begin(), impl_->g_lo.end(), lower);
   std::copy(impl_->g_hi.begin(), impl_->g_hi.end(), upper);
 }
+
+namespace {
+
+// Height steps of at least kEdgeStep across 2 cm (the edge check of the SIL report counts 1 cm
+// steps; the perceived map's noise is ~2 mm) are edges.
+constexpr double kEdgeStep = 0.015, kEdgeHalfWidth = 0.01, kEdgeProbe = 0.005, kEdgeRange = 0.25, kEdgeSide = 0.05;
+
+bool isEdgeAt(const terrain::Terrain& ter, const Vec2& q, const Vec2& dir) {
+  const Vec2 a = q - kEdgeHalfWidth * dir, b = q + kEdgeHalfWidth * dir;
+  return std::abs(ter.height(b.x(), b.y()) - ter.height(a.x(), a.y())) >= kEdgeStep;
+}
+
+// The first edge from `from` along dir within [s_lo, s_hi] (s the distance along dir): the middle of
+// the first run of edge probes.
+std::optional<double> firstEdge(const terrain::Terrain& ter, const Vec2& from, const Vec2& dir, double s_lo, double s_hi) {
+  const int n = static_cast<int>(std::floor((s_hi - s_lo) / kEdgeProbe + 1e-9));
+  for (int k = 0; k <= n; ++k) {
+    const double s = s_lo + k * kEdgeProbe;
+    if (!isEdgeAt(ter, from + s * dir, dir)) continue;
+    int e = k;
+    while (e + 1 <= n && isEdgeAt(ter, from + (s_lo + (e + 1) * kEdgeProbe) * dir, dir)) ++e;
+    return s_lo + 0.5 * (k + e) * kEdgeProbe;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+const std::vector<FootholdKeepOut>& TrajectoryProblem::placeFootholdKeepOuts(const double* x) {
+  Impl& I = *impl_;
+  I.keep_outs.clear();
+  for (auto& slot : I.keep_out_slots) {
+    slot.normal = Vec2::Zero();
+    slot.offset = 0.0;
+  }
+  for (int r = I.row_keep_out; r < I.row_keep_out + I.num_keep_out_rows; ++r) I.g_lo[static_cast<size_t>(r)] = -kInf;
+  if (I.num_keep_out_rows == 0) return I.keep_outs;
+  const ProblemLayout& Ly = *layout_;
+  const terrain::Terrain& ter = *Ly.terrain;
+  const double margin = Ly.params.foothold_keep_out;
+  const double yaw = task_.start.euler[2];
+  const Vec2 heading(std::cos(yaw), std::sin(yaw)), lateral(-std::sin(yaw), std::cos(yaw));
+  for (int i = 0; i < kNumFeet; ++i) {
+    const FootLayout& f = Ly.feet[static_cast<size_t>(i)];
+    const double t_td = f.t_start + x[Ly.footVar(i, foot_var::kStance1Duration)] + x[Ly.footVar(i, foot_var::kSwingDuration)];
+    // A landing due within 50 ms is where the swing already goes.
+    if (!(t_td > 0.05 && t_td < Ly.horizon)) continue;
+    const int col = Ly.footVar(i, foot_var::kStance2Pos);
+    const Vec2 p(x[col], x[col + 1]);
+    int used = 0;
+    for (const Vec2& dir : {heading, lateral}) {
+      const Vec2 side(-dir.y(), dir.x());
+      std::optional<double> ahead = firstEdge(ter, p, dir, 0.0, kEdgeRange);
+      std::optional<double> behind = firstEdge(ter, p, -dir, kEdgeProbe, kEdgeRange);
+      // Two edges closer than the foot can keep from both: only the nearer one.
+      if (ahead && behind && *ahead + *behind < 2.0 * margin + 0.02) (*ahead <= *behind ? behind : ahead).reset();
+      for (int sign : {1, -1}) {
+        const std::optional<double>& s = sign > 0 ? ahead : behind;
+        if (!s || used == Impl::kKeepOutsPerFoot) continue;
+        const Vec2 d = static_cast<double>(sign) * dir;
+        const Vec2 q = p + *s * d;
+        // The edge's direction from the same edge found on two lines beside this one; the
+        // probing direction where it is not found there (the edge ends).
+        Vec2 normal = d;
+        const auto plus = firstEdge(ter, p + kEdgeSide * side, d, std::max(0.0, *s - kEdgeSide), *s + kEdgeSide);
+        const auto minus = firstEdge(ter, p - kEdgeSide * side, d, std::max(0.0, *s - kEdgeSide), *s + kEdgeSide);
+        if (plus && minus) {
+          const Vec2 t = (p + kEdgeSide * side + *plus * d) - (p - kEdgeSide * side + *minus * d);
+          normal = Vec2(-t.y(), t.x()).normalized();
+        }
+        if (normal.dot(d) > 0.0) normal = -normal;  // towards the foothold's side: it found the edge along d
+        FootholdKeepOut& slot = I.keep_out_slots[static_cast<size_t>(i * Impl::kKeepOutsPerFoot + used)];
+        slot.normal = normal;
+        slot.offset = normal.dot(q) + margin;
+        slot.edge_point = q;
+        I.g_lo[static_cast<size_t>(I.row_keep_out + i * Impl::kKeepOutsPerFoot + used)] = slot.offset;
+        I.keep_outs.push_back(slot);
+        ++used;
+      }
+    }
+  }
+  return I.keep_outs;
+}
+
+const std::vector<FootholdKeepOut>& TrajectoryProblem::footholdKeepOuts() const { return impl_->keep_outs; }
 
 void TrajectoryProblem::setInitialStateTarget(const InitialStateTarget& target) {
   target_ = target;
@@ -1189,6 +1289,18 @@ void TrajectoryProblem::Impl::evalAll(const double* x, double* g, JacWriter* w) 
     }
   }
   swing_path.eval(Ly, x, row_swing_path, g, w);
+
+  // Foothold keep-outs: n . P2_xy (bounded below once placed; free rows until then).
+  for (int k = 0; k < num_keep_out_rows; ++k) {
+    const FootholdKeepOut& ko = keep_out_slots[static_cast<size_t>(k)];
+    const int row = row_keep_out + k;
+    const int col = Ly.footVar(ko.foot, foot_var::kStance2Pos);
+    g[row] = ko.normal.x() * x[col] + ko.normal.y() * x[col + 1];
+    if (jac) {
+      w->put(row, col, ko.normal.x());
+      w->put(row, col + 1, ko.normal.y());
+    }
+  }
 }
 
 

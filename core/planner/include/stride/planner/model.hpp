@@ -83,6 +83,11 @@ struct PlannerParams {
   // frame, PlannerModel::hip), the group "leg_reach". The range of motion's box let a front foot
   // stepping down a 0.20 m step plan 0.73 m below its hip, where the leg reaches 0.63 m. 0: off.
   double leg_reach = 0.0;
+  // > 0: each new foothold is kept this far (m, foothold centre to the edge line) on its side of
+  // the terrain edges near it, as linear rows (group "foothold_keep_out", 4 per foot), placed
+  // from the guess by TrajectoryProblem::placeFootholdKeepOuts. The slope cost alone let walk
+  // footholds on stair-step courses come 2.4 cm from an edge. 0: off (no rows).
+  double foothold_keep_out = 0.0;
   int force_polys_per_stance = 3; // 3 free nodes per stance (2 mid-motion), zero at contact switches
   // Costs.
   double w_force = 0.05;          // |f/(m g)|^2 per force node

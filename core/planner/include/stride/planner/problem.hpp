@@ -79,6 +79,15 @@ struct InitialStateTarget {
 };
 InitialStateTarget initialStateTargetFromTask(const Task& task);
 
+// A foothold row n . P2_xy >= offset (PlannerParams::foothold_keep_out): the foot's new foothold
+// on its side of a terrain edge.
+struct FootholdKeepOut {
+  int foot = 0;
+  Vec2 normal = Vec2::Zero();  // unit, from the edge towards the side the foothold keeps to
+  double offset = 0.0;
+  Vec2 edge_point = Vec2::Zero();  // where the edge was found (for diagnosis)
+};
+
 struct RowGroup {
   std::string name;
   int begin = 0, count = 0;
@@ -120,6 +129,13 @@ class TrajectoryProblem {
   // metric: a Gauss-Newton-like model for this mostly-feasibility problem).
   void hessianValues(const double* x, double obj_factor, const double* lambda, double* values,
                      bool with_constraints = true) const;
+
+  // With PlannerParams::foothold_keep_out > 0: finds the terrain edges near each new foothold of
+  // the guess x (height steps along and across the heading within 0.25 m) and keeps the foothold
+  // on the guess's side of each, foothold_keep_out from it. Rows left unused are free. Returns
+  // the rows placed; call before solving (the rows are inactive until then).
+  const std::vector<FootholdKeepOut>& placeFootholdKeepOuts(const double* x);
+  const std::vector<FootholdKeepOut>& footholdKeepOuts() const;
 
   void setInitialStateTarget(const InitialStateTarget& target);
   const InitialStateTarget& initialStateTarget() const { return target_; }

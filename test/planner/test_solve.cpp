@@ -358,4 +358,33 @@ TEST(SolveApi, FootholdKeepOutsHoldNewFootholdsOffATerrainEdge) {
     worst = std::max(worst, std::abs((gp[static_cast<size_t>(r)] - gm[static_cast<size_t>(r)]) / 2e-6 - vals[k]));
   }
   EXPECT_LE(worst, 1e-8);
+
+  // A riser ahead of a hind foot (its knee points forwards): foothold_keep_out_riser * rise +
+  // shank_radius instead of the margin; the front feet's edges keep the margin.
+  {
+    auto th = test::loadCase("trot_1.2s_flat");
+    PlannerParams rp;
+    rp.foothold_keep_out = 0.05;
+    rp.foothold_keep_out_riser = 0.92;
+    TrajectoryProblem flat(test::robotModel(), rp, th.task);
+    const auto xf = init::naiveGuess(flat);
+    const double lh_x = xf[static_cast<size_t>(flat.layout()->footVar(2, foot_var::kStance2Pos))];
+    terrain::Box riser;
+    riser.center = Eigen::Vector3d(lh_x + 0.04 + 0.15, 0.0, ground + 0.06);
+    riser.size = Eigen::Vector3d(0.30, 4.0, 0.12);  // 0.12 m high, from 4 cm ahead of LH to 34 cm ahead
+    th.task.terrain = std::make_shared<terrain::BoxTerrain>(ground, std::vector<terrain::Box>{riser}, 0.01);
+    TrajectoryProblem hp(test::robotModel(), rp, th.task);
+    const auto xh = init::naiveGuess(hp);
+    int hind = 0;
+    for (const FootholdKeepOut& k : hp.placeFootholdKeepOuts(xh.data())) {
+      const double keep = k.offset - k.normal.dot(k.edge_point);
+      if (k.foot >= 2 && k.normal.x() < 0.0) {
+        ++hind;
+        EXPECT_NEAR(keep, 0.92 * 0.12 + rp.shank_radius, 2e-3) << "hind foot " << k.foot << " before a 0.12 m riser";
+      } else {
+        EXPECT_NEAR(keep, 0.05, 1e-9) << "foot " << k.foot << ": the plain margin";
+      }
+    }
+    EXPECT_GE(hind, 1) << "LH (and RH, level with it) keep off the riser ahead";
+  }
 }

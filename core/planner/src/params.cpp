@@ -27,7 +27,8 @@ void setParam(PlannerParams& p, const std::string& name, double v) {
                           {"w_base_height", &p.w_base_height}, {"w_base_attitude", &p.w_base_attitude},
                           {"w_foothold_nominal", &p.w_foothold_nominal}, {"lift_off_margin", &p.lift_off_margin},
                           {"max_apex_height", &p.max_apex_height}, {"max_pitch_roll", &p.max_pitch_roll},
-                          {"leg_reach", &p.leg_reach}, {"foothold_keep_out", &p.foothold_keep_out}};
+                          {"leg_reach", &p.leg_reach}, {"foothold_keep_out", &p.foothold_keep_out},
+                          {"foothold_keep_out_riser", &p.foothold_keep_out_riser}};
   if (name == "shank_rows") {
     if (v != 0.0 && v != 1.0) throw std::invalid_argument("planner parameter shank_rows: 0 or 1, not " + std::to_string(v));
     p.shank_rows = v == 1.0;

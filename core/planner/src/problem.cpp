@@ -172,6 +172,8 @@ void PlannerParams::validate() const {
   if (force_polys_per_stance < 2) fail("force_polys_per_stance must be >= 2");
   if (!(max_pitch_roll > 0.0 && max_pitch_roll < 1.5)) fail("max_pitch_roll must be in (0, 1.5)");
   if (!(leg_reach >= 0.0 && leg_reach <= 1.5)) fail("leg_reach must be in [0, 1.5] (0: off)");
+  if (!(foothold_keep_out >= 0.0 && foothold_keep_out <= 0.2)) fail("foothold_keep_out must be in [0, 0.2] m (0: off)");
+  if (!(foothold_keep_out_riser >= 0.0 && foothold_keep_out_riser <= 3.0)) fail("foothold_keep_out_riser must be in [0, 3]");
 }
 
 void Task::validate(const PlannerModel& model, const PlannerParams& params) const {
@@ -771,12 +773,15 @@ const std::vector<FootholdKeepOut>& TrajectoryProblem::placeFootholdKeepOuts(con
     const int col = Ly.footVar(i, foot_var::kStance2Pos);
     const Vec2 p(x[col], x[col + 1]);
     int used = 0;
-    for (const Vec2& dir : {heading, lateral}) {
+    for (const bool along : {true, false}) {
+      const Vec2 dir = along ? heading : lateral;
       const Vec2 side(-dir.y(), dir.x());
       std::optional<double> ahead = firstEdge(ter, p, dir, 0.0, kEdgeRange);
       std::optional<double> behind = firstEdge(ter, p, -dir, kEdgeProbe, kEdgeRange);
       // Two edges closer than the foot can keep from both: only the nearer one.
       if (ahead && behind && *ahead + *behind < 2.0 * margin + 0.02) (*ahead <= *behind ? behind : ahead).reset();
+      // (A riser's larger margin is not checked against the other edge: a foothold it pushes
+      // past that edge shows as a violated row, and the plan is not accepted.)
       for (int sign : {1, -1}) {
         const std::optional<double>& s = sign > 0 ? ahead : behind;
         if (!s || used == Impl::kKeepOutsPerFoot) continue;
@@ -792,9 +797,16 @@ const std::vector<FootholdKeepOut>& TrajectoryProblem::placeFootholdKeepOuts(con
           normal = Vec2(-t.y(), t.x()).normalized();
         }
         if (normal.dot(d) > 0.0) normal = -normal;  // towards the foothold's side: it found the edge along d
+        double keep = margin;
+        const bool knee_side = along && ((i >= 2) == (sign > 0));  // hind knees ahead, front knees behind
+        if (knee_side && Ly.params.foothold_keep_out_riser > 0.0) {
+          const Vec2 far = q + 0.03 * d, near = q - 0.03 * d;
+          const double rise = ter.height(far.x(), far.y()) - ter.height(near.x(), near.y());
+          if (rise > 0.0) keep = std::max(keep, Ly.params.foothold_keep_out_riser * rise + Ly.params.shank_radius);
+        }
         FootholdKeepOut& slot = I.keep_out_slots[static_cast<size_t>(i * Impl::kKeepOutsPerFoot + used)];
         slot.normal = normal;
-        slot.offset = normal.dot(q) + margin;
+        slot.offset = normal.dot(q) + keep;
         slot.edge_point = q;
         I.g_lo[static_cast<size_t>(I.row_keep_out + i * Impl::kKeepOutsPerFoot + used)] = slot.offset;
         I.keep_outs.push_back(slot);

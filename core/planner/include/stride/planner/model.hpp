@@ -88,6 +88,12 @@ struct PlannerParams {
   // from the guess by TrajectoryProblem::placeFootholdKeepOuts. The slope cost alone let walk
   // footholds on stair-step courses come 2.4 cm from an edge. 0: off (no rows).
   double foothold_keep_out = 0.0;
+  // > 0: an edge on the knee's side of a new foothold (ahead of a hind foot, behind a front foot:
+  // the knees point inwards) that rises by dh away from it keeps the foothold
+  // max(foothold_keep_out, foothold_keep_out_riser * dh + shank_radius) from it: the shank leans
+  // over such a riser (walk on stair-step course 1: LH's shank on the first riser's top edge).
+  // 0.92 is the shank rows' 0.22 / 0.24 m knee offset. 0: the plain margin for every edge.
+  double foothold_keep_out_riser = 0.0;
   int force_polys_per_stance = 3; // 3 free nodes per stance (2 mid-motion), zero at contact switches
   // Costs.
   double w_force = 0.05;          // |f/(m g)|^2 per force node

@@ -204,10 +204,20 @@ namespace {
 const std::string kCourseWalkFlags =
     " --map-param hind_step_clearance=1 --planner-param shank_knee_offset_xy=0.22 --planner-param shank_knee_offset_z=0.24";
 
+// With --planner-param foothold_keep_out=0.05 too (planner rows keeping each new foothold 5 cm
+// from the edges near its guess, on the guess's side). Courses 1-6, 42 s (60 s for 3 and 5): 2,
+// 4, 6 reach (planned >= 4.3 / 4.0 / 5.1 cm from an edge, executed >= 4.6 / 2.8 / 4.2 cm); 1 falls
+// at 16.0 s, 3 at 43.0 s (RH shank), 5 does not arrive in 60 s (61 of 585 cycles fall back).
+// Variants measured, none better: a 6 cm margin (2, 4 reach, 4 with a planned foothold 1.5 cm
+// from an edge: plans are accepted with up to 5 cm violations; 6 falls), that 5 cm acceptance
+// limit cut to 1 cm (2 falls at 41.2 s, 6 does not arrive), and risers on the knee's side kept
+// 0.92 x rise + 2 cm away (foothold_keep_out_riser: 2, 3, 6 reach; 1, 4, 5 fall).
+const std::string kCourseWalkKeepOutFlags = kCourseWalkFlags + " --planner-param foothold_keep_out=0.05";
+
 // min_edge: the 3 cm where it holds; below it where measured lower (said at the test).
-void expectPerceivingCourseRun(int seed, double duration, double min_edge) {
+void expectPerceivingCourseRun(int seed, double duration, double min_edge, const std::string& flags = kCourseWalkFlags) {
   const std::string file = "stepping_course_walk_" + std::to_string(seed) + ".yaml";
-  const SilRun r = sil("--scenario " + scenario(file) + " --duration " + std::to_string(duration) + " --stop-on-fall" + kCourseWalkFlags);
+  const SilRun r = sil("--scenario " + scenario(file) + " --duration " + std::to_string(duration) + " --stop-on-fall" + flags);
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto& o = r.report["onboard"];
   auto number = [&](const char* key) { return o[key].is_number() ? o[key].get<double>() : -1.0; };
@@ -223,9 +233,14 @@ void expectPerceivingCourseRun(int seed, double duration, double min_edge) {
 // planned and >= 4.1 cm executed from an edge; ~60 s of wall time.
 TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed3) { expectPerceivingCourseRun(3, 42.0, 0.03); }
 
-// Goal at 36.46 s, 3 of 345 fall back; the 3 cm not met: footholds 2.5 cm planned, 2.6 cm
-// executed from an edge (a slope cost 3x as heavy kept 3 cm elsewhere but this run fell at 12 s).
-TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed2) { expectPerceivingCourseRun(2, 42.0, 0.02); }
+// With the keep-outs: goal at 36.74 s, 3 of 348 cycles fall back, footholds >= 4.3 cm planned and
+// >= 4.6 cm executed from an edge (without them: 2.5 / 2.6 cm, the 3 cm not met).
+TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed2KeepingFootholdsOffEdges) {
+  expectPerceivingCourseRun(2, 42.0, 0.03, kCourseWalkKeepOutFlags);
+}
 
-// Goal at 38.90 s, 8 of 370 fall back; footholds 2.5 cm planned, 2.4 cm executed from an edge.
-TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed6) { expectPerceivingCourseRun(6, 42.0, 0.02); }
+// With the keep-outs: goal at 39.08 s, 13 of 374 fall back, footholds >= 5.1 cm planned and
+// >= 4.2 cm executed (without them: 2.5 / 2.4 cm).
+TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed6KeepingFootholdsOffEdges) {
+  expectPerceivingCourseRun(6, 42.0, 0.03, kCourseWalkKeepOutFlags);
+}

@@ -405,6 +405,14 @@ TEST(PlannerParams, SetByNameTakesKnownNamesAndRejectsBadInput) {
   EXPECT_THROW(setParam(p, "no_such_parameter", 1.0), std::invalid_argument);
   EXPECT_THROW(setParam(p, "duration_window", std::nan("")), std::invalid_argument);
   EXPECT_EQ(p.duration_window, 0.08) << "a rejected value leaves the parameter as it was";
+  EXPECT_EQ(p.foothold_keep_out, 0.0) << "off by default";
+  setParam(p, "foothold_keep_out", 0.05);
+  setParam(p, "foothold_keep_out_riser", 0.92);
+  EXPECT_EQ(p.foothold_keep_out, 0.05);
+  EXPECT_EQ(p.foothold_keep_out_riser, 0.92);
+  EXPECT_NO_THROW(p.validate());
+  setParam(p, "foothold_keep_out", 0.5);  // set by name, refused where the problem is built
+  EXPECT_THROW(p.validate(), std::invalid_argument);
 }
 
 // Allocation counter for the evaluation-without-allocation check below (global new/delete

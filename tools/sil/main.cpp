@@ -19,9 +19,7 @@
 #include <stride_lcm/robot_state_t.hpp>
 
 #include <fcntl.h>
-#include <sched.h>
 #include <signal.h>
-#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 

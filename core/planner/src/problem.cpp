@@ -780,8 +780,8 @@ const std::vector<FootholdKeepOut>& TrajectoryProblem::placeFootholdKeepOuts(con
       std::optional<double> behind = firstEdge(ter, p, -dir, kEdgeProbe, kEdgeRange);
       // Two edges closer than the foot can keep from both: only the nearer one.
       if (ahead && behind && *ahead + *behind < 2.0 * margin + 0.02) (*ahead <= *behind ? behind : ahead).reset();
-      // (A riser's larger margin is not checked against the other edge: a foothold it pushes
-      // past that edge shows as a violated row, and the plan is not accepted.)
+      // (A riser's larger margin is not checked against the other edge: where both cannot hold,
+      // the solve ends with a violated keep-out row, judged by the MPC's acceptance limits.)
       for (int sign : {1, -1}) {
         const std::optional<double>& s = sign > 0 ? ahead : behind;
         if (!s || used == Impl::kKeepOutsPerFoot) continue;

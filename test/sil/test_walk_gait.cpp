@@ -224,6 +224,13 @@ void expectPerceivingCourseRun(int seed, double duration, double min_edge, const
   const double planned_edge = number("min_planned_foothold_edge_distance_m");
   const double executed_edge = number("min_executed_foothold_edge_distance_m");
   EXPECT_EQ(r.report.value("gait", ""), "walk");
+  // The keep-out rows were placed in the runs that ask for them, and only there.
+  const bool keep_outs = flags.find("foothold_keep_out=") != std::string::npos;
+  const int64_t placed = o.value("foothold_keep_outs", int64_t{-1});
+  std::printf("foothold keep-outs: %lld rows in %lld of %d cycles\n", static_cast<long long>(placed),
+              static_cast<long long>(o.value("cycles_with_foothold_keep_outs", int64_t{-1})), o.value("mpc_cycles", 0));
+  if (keep_outs) EXPECT_GT(o.value("cycles_with_foothold_keep_outs", int64_t{0}), o.value("mpc_cycles", 0) / 4);
+  else EXPECT_EQ(placed, 0);
   expectPerceivingRunSucceeded(r, "walk course seed " + std::to_string(seed), planned_edge, o.value("executed_footholds", 0),
                                executed_edge, min_edge, 40, 80);
 }

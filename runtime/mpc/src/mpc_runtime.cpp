@@ -171,6 +171,7 @@ void MpcRuntime::release(Nanos t_k_ns) {
     rec.solve_ms = report.stats.solve_ms;
     rec.iterations = report.stats.iterations;
     rec.goal_clamped = report.goal_clamped;
+    rec.foothold_keep_outs = report.foothold_keep_outs;
     if (plan && !config_.lockstep && toSeconds(clock_->now()) > t_next) {
       rec.late = true;
       report.accepted = false;
@@ -209,6 +210,8 @@ MpcCounters MpcRuntime::counters(double end_time) const {
     if (!r.forced && (r.iterations > 0 || r.solve_ms > 0.0)) (r.cold ? c.cold_solve_ms : c.refinement_solve_ms).push_back(r.solve_ms);
     c.iterations.push_back(r.iterations);
     if (r.goal_clamped) ++c.goal_clamped;
+    c.foothold_keep_outs += r.foothold_keep_outs;
+    if (r.foothold_keep_outs > 0) ++c.cycles_with_foothold_keep_outs;
     if (r.forced) ++c.forced_failures;
     if (r.cold) ++c.cold_starts;
     if (r.accepted) ++c.accepted;

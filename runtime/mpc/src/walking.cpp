@@ -394,6 +394,8 @@ nlohmann::json WalkingStack::summary() const {
   j["mpc_pending_waits"] = c.pending_waits;
   j["mpc_at_goal_cycles"] = c.at_goal_cycles;
   j["goal_arrivals"] = c.arrivals;
+  j["foothold_keep_outs"] = c.foothold_keep_outs;  // rows placed over all cycles (0: off, or no edge near)
+  j["cycles_with_foothold_keep_outs"] = c.cycles_with_foothold_keep_outs;
   j["solve_ms"] = percentiles(c.solve_ms);
   j["refinement_solve_ms"] = percentiles(c.refinement_solve_ms);
   j["cold_solve_ms"] = percentiles(c.cold_solve_ms);

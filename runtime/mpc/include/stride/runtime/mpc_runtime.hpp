@@ -95,6 +95,7 @@ struct MpcCycleRecord {
   bool accepted = false, late = false, goal_clamped = false, forced = false, cold = false;
   double solve_ms = 0.0;
   int iterations = 0;
+  int foothold_keep_outs = 0;  // keep-out rows placed (PlannerParams::foothold_keep_out)
 };
 
 struct MpcCounters {
@@ -103,6 +104,8 @@ struct MpcCounters {
   int64_t pending_waits = 0;    // releases skipped while a cold-start plan had not begun yet
   int64_t at_goal_cycles = 0;   // releases without replanning: standing at the goal
   int64_t arrivals = 0;         // times the robot stopped at a goal
+  int64_t foothold_keep_outs = 0;             // keep-out rows placed, summed over the cycles
+  int64_t cycles_with_foothold_keep_outs = 0;
   std::vector<double> solve_ms;   // per cycle, Ipopt wall time
   // The same split: refinements (a plan in force to build on, capped at N iterations) and cold
   // solves from rest (up to first_cycle_max_iterations, the robot standing meanwhile); cycles

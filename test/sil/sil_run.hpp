@@ -26,13 +26,9 @@ struct SilRun {
 inline std::string bin() { return std::string(STRIDE_BINARY_DIR) + "/bin/stride_sil"; }
 inline std::string scenario(const std::string& name) { return std::string(STRIDE_SOURCE_DIR) + "/scenarios/" + name; }
 
-// Runs stride_sil in a private network namespace when this process may make one (root), so the
-// LCM traffic stays on a loopback of its own; otherwise as is (tools/test.sh already made one).
-inline SilRun sil(const std::string& args) {
-  static const bool can_unshare = std::system("unshare -n true > /dev/null 2>&1") == 0;
-  const std::string inner = bin() + " " + args + " 2>&1";
-  const std::string cmd =
-      can_unshare ? "unshare -n bash -c 'ip link set lo up; ip route add 224.0.0.0/4 dev lo; " + inner + "'" : inner;
+// Runs a shell command; its exit code and what it printed (stdout; stderr too if the command
+// redirects it).
+inline SilRun runCommand(const std::string& cmd) {
   SilRun r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -40,6 +36,17 @@ inline SilRun sil(const std::string& args) {
   while (fgets(buf.data(), static_cast<int>(buf.size()), p)) r.out += buf.data();
   const int st = pclose(p);
   r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+// Runs stride_sil in a private network namespace when this process may make one (root), so the
+// LCM traffic stays on a loopback of its own; otherwise as is (tools/test.sh already made one).
+inline SilRun sil(const std::string& args) {
+  static const bool can_unshare = std::system("unshare -n true > /dev/null 2>&1") == 0;
+  const std::string inner = bin() + " " + args + " 2>&1";
+  const std::string cmd =
+      can_unshare ? "unshare -n bash -c 'ip link set lo up; ip route add 224.0.0.0/4 dev lo; " + inner + "'" : inner;
+  SilRun r = runCommand(cmd);
   // The report is the last line that starts with '{'.
   size_t start = r.out.rfind("\n{");
   start = start == std::string::npos ? (r.out.rfind('{', 0) == 0 ? 0 : std::string::npos) : start + 1;

@@ -171,7 +171,7 @@ TEST(Sil, RecordsTheRunWithTimingTelemetry) {
     }
   }
   // Nothing lost: every state the sim sent (seq 0-1000) and every command (seq 1-1001). lcm-logger
-  // lost bursts of 30 here under ctest -j2 (its 30-message queue); stride_record does not.
+  // (a 30-message queue) recorded 893 of the 1001 states in CI; stride_record's queue is unbounded.
   const std::int64_t ticks = r.report["sim"]["ticks"].get<std::int64_t>();
   EXPECT_EQ(ticks, 1000);
   EXPECT_EQ(static_cast<std::int64_t>(state_seqs.size()), ticks + 1);
@@ -197,14 +197,7 @@ TEST(Sil, RecordsTheRunWithTimingTelemetry) {
 
 TEST(Sil, RecorderCommandLineErrorsAreClear) {
   auto run = [](const std::string& args) {
-    SilRun r;
-    FILE* p = popen((std::string(STRIDE_BINARY_DIR) + "/bin/stride_record " + args + " 2>&1").c_str(), "r");
-    if (!p) return r;
-    std::array<char, 4096> buf;
-    while (fgets(buf.data(), static_cast<int>(buf.size()), p)) r.out += buf.data();
-    const int st = pclose(p);
-    r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    return r;
+    return stride_sil_test::runCommand(std::string(STRIDE_BINARY_DIR) + "/bin/stride_record " + args + " 2>&1");
   };
   SilRun r = run("");
   EXPECT_EQ(r.rc, 2);

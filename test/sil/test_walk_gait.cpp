@@ -214,8 +214,8 @@ const std::string kCourseWalkFlags =
 // 0.92 x rise + 2 cm away (foothold_keep_out_riser: 2, 3, 6 reach; 1, 4, 5 fall).
 const std::string kCourseWalkKeepOutFlags = kCourseWalkFlags + " --planner-param foothold_keep_out=0.05";
 
-// min_edge: the 3 cm where it holds; below it where measured lower (said at the test).
-void expectPerceivingCourseRun(int seed, double duration, double min_edge, const std::string& flags = kCourseWalkFlags) {
+// Footholds at least the 3 cm from an edge, planned and executed.
+void expectPerceivingCourseRun(int seed, double duration, const std::string& flags = kCourseWalkFlags) {
   const std::string file = "stepping_course_walk_" + std::to_string(seed) + ".yaml";
   const SilRun r = sil("--scenario " + scenario(file) + " --duration " + std::to_string(duration) + " --stop-on-fall" + flags);
   ASSERT_EQ(r.rc, 0) << r.out;
@@ -232,22 +232,22 @@ void expectPerceivingCourseRun(int seed, double duration, double min_edge, const
   if (keep_outs) EXPECT_GT(o.value("cycles_with_foothold_keep_outs", int64_t{0}), o.value("mpc_cycles", 0) / 4);
   else EXPECT_EQ(placed, 0);
   expectPerceivingRunSucceeded(r, "walk course seed " + std::to_string(seed), planned_edge, o.value("executed_footholds", 0),
-                               executed_edge, min_edge, 40, 80);
+                               executed_edge, 0.03, 40, 80);
 }
 }  // namespace
 
 // Measured when added (lockstep): goal at 37.47 s, 4 of 357 cycles fall back, footholds >= 5.5 cm
 // planned and >= 4.1 cm executed from an edge; ~60 s of wall time.
-TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed3) { expectPerceivingCourseRun(3, 42.0, 0.03); }
+TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed3) { expectPerceivingCourseRun(3, 42.0); }
 
 // With the keep-outs: goal at 36.74 s, 3 of 348 cycles fall back, footholds >= 4.3 cm planned and
 // >= 4.6 cm executed from an edge (without them: 2.5 / 2.6 cm, the 3 cm not met).
 TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed2KeepingFootholdsOffEdges) {
-  expectPerceivingCourseRun(2, 42.0, 0.03, kCourseWalkKeepOutFlags);
+  expectPerceivingCourseRun(2, 42.0, kCourseWalkKeepOutFlags);
 }
 
 // With the keep-outs: goal at 39.08 s, 13 of 374 fall back, footholds >= 5.1 cm planned and
 // >= 4.2 cm executed (without them: 2.5 / 2.4 cm).
 TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed6KeepingFootholdsOffEdges) {
-  expectPerceivingCourseRun(6, 42.0, 0.03, kCourseWalkKeepOutFlags);
+  expectPerceivingCourseRun(6, 42.0, kCourseWalkKeepOutFlags);
 }

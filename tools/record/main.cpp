@@ -2,9 +2,9 @@
 // lcm-logplayer, lcm-spy and lcm::LogFile read), without dropping what it received.
 //
 // Why not lcm-logger: it keeps LCM's default subscription queue of 30 messages, so a stall of its
-// handler thread (a disk flush, a loaded machine) drops the burst that arrives meanwhile. Under
-// ctest -j2 it lost 30 consecutive states and commands of a 1001-tick lockstep run while running
-// at SCHED_FIFO. Here the queue is unbounded and the handler only appends to a buffered file.
+// handler thread (a disk flush, a loaded machine) drops the burst that arrives meanwhile. In CI it
+// recorded 893 of a 1001-tick lockstep run's states; beside three busy loops, at SCHED_FIFO 1, it
+// lost one burst of 30 (14 states and 16 commands) in 1 of 4 runs. Here the queue is unbounded and the handler only appends to a buffered file.
 //
 // Stops on SIGINT or SIGTERM, after draining what is still queued, and prints one JSON object
 // (last stdout line): the events and bytes recorded, per channel.

@@ -320,7 +320,7 @@ int main(int argc, char** argv) {
   bool have_logger = false;
   if (!args.log.empty()) {
     // stride_record, not lcm-logger: lcm-logger keeps LCM's 30-message subscription queue and
-    // lost bursts of 30 states and commands under ctest -j2, even at SCHED_FIFO.
+    // dropped states and commands on a loaded machine, even at SCHED_FIFO (tools/record/main.cpp).
     logger = spawn({binPath("stride_record"), "--lcm-url", url, "--force", "--rt-priority", "1", "--out", args.log}, true);
     have_logger = true;
     // Wait until the logger records (a probe message shows up in its file), so the run's first

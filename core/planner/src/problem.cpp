@@ -817,8 +817,6 @@ const std::vector<FootholdKeepOut>& TrajectoryProblem::placeFootholdKeepOuts(con
   return I.keep_outs;
 }
 
-const std::vector<FootholdKeepOut>& TrajectoryProblem::footholdKeepOuts() const { return impl_->keep_outs; }
-
 void TrajectoryProblem::setInitialStateTarget(const InitialStateTarget& target) {
   target_ = target;
   impl_->setTarget(target);

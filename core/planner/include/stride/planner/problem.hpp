@@ -135,7 +135,6 @@ class TrajectoryProblem {
   // on the guess's side of each, foothold_keep_out from it. Rows left unused are free. Returns
   // the rows placed; call before solving (the rows are inactive until then).
   const std::vector<FootholdKeepOut>& placeFootholdKeepOuts(const double* x);
-  const std::vector<FootholdKeepOut>& footholdKeepOuts() const;
 
   void setInitialStateTarget(const InitialStateTarget& target);
   const InitialStateTarget& initialStateTarget() const { return target_; }

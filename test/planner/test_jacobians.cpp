@@ -410,7 +410,13 @@ TEST(PlannerParams, SetByNameTakesKnownNamesAndRejectsBadInput) {
   setParam(p, "foothold_keep_out_riser", 0.92);
   EXPECT_EQ(p.foothold_keep_out, 0.05);
   EXPECT_EQ(p.foothold_keep_out_riser, 0.92);
+  EXPECT_EQ(p.foothold_keep_out_cross, 0.0) << "off by default";
+  setParam(p, "foothold_keep_out_cross", 0.03);
+  EXPECT_EQ(p.foothold_keep_out_cross, 0.03);
   EXPECT_NO_THROW(p.validate());
+  setParam(p, "foothold_keep_out_cross", -0.01);
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  setParam(p, "foothold_keep_out_cross", 0.03);
   setParam(p, "foothold_keep_out", 0.5);  // set by name, refused where the problem is built
   EXPECT_THROW(p.validate(), std::invalid_argument);
 }

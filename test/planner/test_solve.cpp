@@ -388,3 +388,83 @@ TEST(SolveApi, FootholdKeepOutsHoldNewFootholdsOffATerrainEdge) {
     EXPECT_GE(hind, 1) << "LH (and RH, level with it) keep off the riser ahead";
   }
 }
+
+// A step in place before an edge ahead (a foot pinned there by its keep-out rows while the base
+// goes on) is moved past the edge in the guess, and the rows then keep it there.
+TEST(SolveApi, PinnedFootholdsBeforeAnEdgeAreMovedPastIt) {
+  auto tf = test::loadCase("trot_1.2s_flat");
+  constexpr int kLH = 2;
+  double lh_x = 0.0, lh_y = 0.0;
+  {
+    TrajectoryProblem flat(test::robotModel(), PlannerParams{}, tf.task);
+    const auto x = init::naiveGuess(flat);
+    lh_x = x[static_cast<size_t>(flat.layout()->footVar(kLH, foot_var::kStance1Pos))];
+    lh_y = x[static_cast<size_t>(flat.layout()->footVar(kLH, foot_var::kStance1Pos + 1))];
+  }
+  const double ground = tf.task.terrain->height(lh_x, lh_y);
+  const double edge_x = lh_x + 0.06;
+  terrain::Box step;  // 5 cm high, 26 cm deep, under LH's side only (the other feet stay on the ground)
+  step.center = Eigen::Vector3d(edge_x + 0.13, lh_y + 0.05, ground + 0.025);
+  step.size = Eigen::Vector3d(0.26, 0.30, 0.05);
+  tf.task.terrain = std::make_shared<terrain::BoxTerrain>(ground, std::vector<terrain::Box>{step}, 0.01);
+
+  auto pinnedGuess = [&](const TrajectoryProblem& p) {
+    auto x = init::naiveGuess(p);
+    const int b = p.layout()->feet[kLH].offset;
+    for (int d = 0; d < 3; ++d) x[static_cast<size_t>(b + foot_var::kStance2Pos + d)] = x[static_cast<size_t>(b + foot_var::kStance1Pos + d)];
+    return x;
+  };
+  PlannerParams off;
+  off.foothold_keep_out = 0.05;
+  {
+    TrajectoryProblem p(test::robotModel(), off, tf.task);
+    auto x = pinnedGuess(p);
+    const auto before = x;
+    EXPECT_EQ(p.crossPinnedFootholds(x.data()), 0) << "foothold_keep_out_cross 0: off";
+    EXPECT_EQ(x, before);
+    // Without it the rows hold LH before the edge, where it was guessed: pinned.
+    p.placeFootholdKeepOuts(x.data());
+    SolverOptions o = coldStartOptions();
+    o.max_iterations = 300;
+    const SolveResult r = solve(p, x, o);
+    const double lh2 = r.point.x[static_cast<size_t>(p.layout()->footVar(kLH, foot_var::kStance2Pos))];
+    std::printf("without: LH lands %.3f m before the edge\n", edge_x - lh2);
+    EXPECT_GE(edge_x - lh2, 0.05 - 2e-3);
+  }
+  PlannerParams on = off;
+  on.foothold_keep_out_cross = 0.03;
+  {
+    // A goal where LH stands before the edge (a robot stopping there): it steps in place and stays.
+    auto stop = tf.task;
+    stop.goal.x = stop.start.position.x();
+    stop.goal.y = stop.start.position.y();
+    stop.goal.yaw = stop.start.euler[2];
+    TrajectoryProblem p(test::robotModel(), on, stop);
+    auto x = pinnedGuess(p);
+    EXPECT_EQ(p.crossPinnedFootholds(x.data()), 0) << "no goal past the edge";
+  }
+  TrajectoryProblem p(test::robotModel(), on, tf.task);
+  auto x = pinnedGuess(p);
+  const auto before = x;
+  ASSERT_EQ(p.crossPinnedFootholds(x.data()), 1) << "LH steps in place 6 cm before the edge; the other feet step on";
+  const int b = p.layout()->feet[kLH].offset;
+  EXPECT_NEAR(x[static_cast<size_t>(b + foot_var::kStance2Pos)], edge_x + 0.05 + 0.02, 0.01) << "past the edge by the margin + 2 cm";
+  EXPECT_NEAR(x[static_cast<size_t>(b + foot_var::kStance2Pos + 2)], ground + 0.05 + test::robotModel().foot_radius, 1e-6) << "on the step";
+  EXPECT_GT(x[static_cast<size_t>(b + foot_var::kApexPos + 2)], ground + 0.05 + test::robotModel().foot_radius) << "apex above the step";
+  for (int i = 0; i < kNumFeet; ++i) {
+    if (i == kLH) continue;
+    const FootLayout& f = p.layout()->feet[static_cast<size_t>(i)];
+    for (int k = 0; k < f.size; ++k) EXPECT_EQ(x[static_cast<size_t>(f.offset + k)], before[static_cast<size_t>(f.offset + k)]) << "foot " << i;
+  }
+  bool kept_past = false;
+  for (const FootholdKeepOut& k : p.placeFootholdKeepOuts(x.data()))
+    if (k.foot == kLH && k.normal.x() > 0.9) kept_past = true;
+  EXPECT_TRUE(kept_past) << "LH's row keeps it on the step";
+  SolverOptions o = coldStartOptions();
+  o.max_iterations = 300;
+  const SolveResult r = solve(p, x, o);
+  EXPECT_TRUE(r.stats.converged) << r.stats.status << " inf_pr " << r.stats.final_inf_pr << " in " << r.stats.worst_group;
+  const double lh2 = r.point.x[static_cast<size_t>(b + foot_var::kStance2Pos)];
+  std::printf("LH lands %.3f m past the edge\n", lh2 - edge_x);
+  EXPECT_GE(lh2 - edge_x, 0.05 - 2e-3) << "LH lands on the step, the margin from its edge";
+}

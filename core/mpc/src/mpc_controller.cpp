@@ -113,6 +113,7 @@ std::shared_ptr<const MpcPlan> MpcController::cycle(int64_t k, double t_next, co
         report->guess_from_rejected = true;
       }
     }
+    report->footholds_crossed = problem->crossPinnedFootholds(x0.data());
     report->foothold_keep_outs = static_cast<int>(problem->placeFootholdKeepOuts(x0.data()).size());
     report->first_target = predicted;
     report->last_target = predicted;

@@ -28,7 +28,8 @@ void setParam(PlannerParams& p, const std::string& name, double v) {
                           {"w_foothold_nominal", &p.w_foothold_nominal}, {"lift_off_margin", &p.lift_off_margin},
                           {"max_apex_height", &p.max_apex_height}, {"max_pitch_roll", &p.max_pitch_roll},
                           {"leg_reach", &p.leg_reach}, {"foothold_keep_out", &p.foothold_keep_out},
-                          {"foothold_keep_out_riser", &p.foothold_keep_out_riser}};
+                          {"foothold_keep_out_riser", &p.foothold_keep_out_riser},
+                          {"foothold_keep_out_cross", &p.foothold_keep_out_cross}};
   if (name == "shank_rows") {
     if (v != 0.0 && v != 1.0) throw std::invalid_argument("planner parameter shank_rows: 0 or 1, not " + std::to_string(v));
     p.shank_rows = v == 1.0;

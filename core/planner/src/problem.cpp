@@ -174,6 +174,7 @@ void PlannerParams::validate() const {
   if (!(leg_reach >= 0.0 && leg_reach <= 1.5)) fail("leg_reach must be in [0, 1.5] (0: off)");
   if (!(foothold_keep_out >= 0.0 && foothold_keep_out <= 0.2)) fail("foothold_keep_out must be in [0, 0.2] m (0: off)");
   if (!(foothold_keep_out_riser >= 0.0 && foothold_keep_out_riser <= 3.0)) fail("foothold_keep_out_riser must be in [0, 3]");
+  if (!(foothold_keep_out_cross >= 0.0 && foothold_keep_out_cross <= 0.2)) fail("foothold_keep_out_cross must be in [0, 0.2] m (0: off)");
 }
 
 void Task::validate(const PlannerModel& model, const PlannerParams& params) const {
@@ -815,6 +816,49 @@ const std::vector<FootholdKeepOut>& TrajectoryProblem::placeFootholdKeepOuts(con
     }
   }
   return I.keep_outs;
+}
+
+int TrajectoryProblem::crossPinnedFootholds(double* x) const {
+  const ProblemLayout& Ly = *layout_;
+  const double in_place = Ly.params.foothold_keep_out_cross;
+  if (!(in_place > 0.0) || !(Ly.params.foothold_keep_out > 0.0)) return 0;
+  const terrain::Terrain& ter = *Ly.terrain;
+  const double yaw = task_.start.euler[2];
+  const Vec2 heading(std::cos(yaw), std::sin(yaw));
+  int moved = 0;
+  for (int i = 0; i < kNumFeet; ++i) {
+    const FootLayout& f = Ly.feet[static_cast<size_t>(i)];
+    double* b = x + f.offset;
+    const double sw = b[foot_var::kSwingDuration];
+    const double t_td = f.t_start + b[foot_var::kStance1Duration] + sw;
+    if (!(t_td > 0.05 && t_td < Ly.horizon)) continue;
+    const Vec2 p1(b[foot_var::kStance1Pos], b[foot_var::kStance1Pos + 1]), p2(b[foot_var::kStance2Pos], b[foot_var::kStance2Pos + 1]);
+    if ((p2 - p1).norm() > in_place) continue;
+    const std::optional<double> ahead = firstEdge(ter, p2, heading, 0.0, kEdgeRange);
+    if (!ahead) continue;
+    const double step = *ahead + Ly.params.foothold_keep_out + 0.02;
+    // Only towards the goal: where the foot stands at the goal pose is at least that far ahead
+    // (a robot stopping before an edge steps in place there and stays).
+    const double cg = std::cos(task_.goal.yaw), sg = std::sin(task_.goal.yaw);
+    const Vec3& nf = Ly.model.nominal_foot[static_cast<size_t>(i)];
+    const Vec2 at_goal(task_.goal.x + cg * nf.x() - sg * nf.y(), task_.goal.y + sg * nf.x() + cg * nf.y());
+    if (heading.dot(at_goal - p2) < step) continue;
+    const Vec2 q = p2 + step * heading;
+    const Vec3 P1(b[foot_var::kStance1Pos], b[foot_var::kStance1Pos + 1], b[foot_var::kStance1Pos + 2]);
+    const Vec3 P2(q.x(), q.y(), ter.height(q.x(), q.y()) + Ly.model.foot_radius);
+    const double lift = b[foot_var::kApexPos + 2] - std::max(P1.z(), b[foot_var::kStance2Pos + 2]);
+    Vec3 apex = 0.5 * (P1 + P2);
+    apex.z() = std::max(P1.z(), P2.z()) + lift;
+    const Vec3 va = 1.5 * (P2 - P1) / sw;
+    for (int d = 0; d < 3; ++d) {
+      b[foot_var::kStance2Pos + d] = P2[d];
+      b[foot_var::kApexPos + d] = apex[d];
+    }
+    b[foot_var::kApexVelXY] = va.x();
+    b[foot_var::kApexVelXY + 1] = va.y();
+    ++moved;
+  }
+  return moved;
 }
 
 void TrajectoryProblem::setInitialStateTarget(const InitialStateTarget& target) {

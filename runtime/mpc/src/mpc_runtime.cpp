@@ -172,6 +172,7 @@ void MpcRuntime::release(Nanos t_k_ns) {
     rec.iterations = report.stats.iterations;
     rec.goal_clamped = report.goal_clamped;
     rec.foothold_keep_outs = report.foothold_keep_outs;
+    rec.footholds_crossed = report.footholds_crossed;
     if (plan && !config_.lockstep && toSeconds(clock_->now()) > t_next) {
       rec.late = true;
       report.accepted = false;
@@ -212,6 +213,7 @@ MpcCounters MpcRuntime::counters(double end_time) const {
     if (r.goal_clamped) ++c.goal_clamped;
     c.foothold_keep_outs += r.foothold_keep_outs;
     if (r.foothold_keep_outs > 0) ++c.cycles_with_foothold_keep_outs;
+    c.footholds_crossed += r.footholds_crossed;
     if (r.forced) ++c.forced_failures;
     if (r.cold) ++c.cold_starts;
     if (r.accepted) ++c.accepted;

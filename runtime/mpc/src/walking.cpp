@@ -396,6 +396,7 @@ nlohmann::json WalkingStack::summary() const {
   j["goal_arrivals"] = c.arrivals;
   j["foothold_keep_outs"] = c.foothold_keep_outs;  // rows placed over all cycles (0: off, or no edge near)
   j["cycles_with_foothold_keep_outs"] = c.cycles_with_foothold_keep_outs;
+  j["footholds_crossed"] = c.footholds_crossed;  // guessed steps in place moved past an edge ahead
   j["solve_ms"] = percentiles(c.solve_ms);
   j["refinement_solve_ms"] = percentiles(c.refinement_solve_ms);
   j["cold_solve_ms"] = percentiles(c.cold_solve_ms);

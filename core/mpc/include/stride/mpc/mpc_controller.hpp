@@ -94,6 +94,7 @@ struct CycleReport {
   std::string guess_worst_detail;    // describeWorstViolation of the guess
   bool guess_from_rejected = false;  // the guess continued the last rejected cycle's best iterate
   int foothold_keep_outs = 0;        // keep-out rows placed (PlannerParams::foothold_keep_out)
+  int footholds_crossed = 0;         // steps in place moved past an edge (PlannerParams::foothold_keep_out_cross)
   int target_updates = 0;
   planner::BaseState first_target, last_target;
   int variables = 0, constraints = 0;

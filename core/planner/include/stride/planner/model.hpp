@@ -94,6 +94,12 @@ struct PlannerParams {
   // over such a riser (walk on stair-step course 1: LH's shank on the first riser's top edge).
   // 0.92 is the shank rows' 0.22 / 0.24 m knee offset. 0: the plain margin for every edge.
   double foothold_keep_out_riser = 0.0;
+  // > 0 (with foothold_keep_out): a new foothold guessed within this distance of the foot's
+  // current foothold (a step in place) with an edge ahead of it along the heading within 0.25 m
+  // is moved past that edge in the guess (TrajectoryProblem::crossPinnedFootholds), so the rows
+  // keep it there: the guess's side alone pinned hind feet before a riser while the base went
+  // on (walk on stair-step courses 1 and 7: steps in place until the shank hit the riser). 0: off.
+  double foothold_keep_out_cross = 0.0;
   int force_polys_per_stance = 3; // 3 free nodes per stance (2 mid-motion), zero at contact switches
   // Costs.
   double w_force = 0.05;          // |f/(m g)|^2 per force node

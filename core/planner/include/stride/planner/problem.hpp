@@ -135,6 +135,11 @@ class TrajectoryProblem {
   // on the guess's side of each, foothold_keep_out from it. Rows left unused are free. Returns
   // the rows placed; call before solving (the rows are inactive until then).
   const std::vector<FootholdKeepOut>& placeFootholdKeepOuts(const double* x);
+  // With PlannerParams::foothold_keep_out_cross > 0: moves each new foothold of x that steps in
+  // place before an edge ahead to foothold_keep_out + 2 cm past it (on the terrain; the swing's
+  // apex re-centred) where the foot's place at the goal pose is at least that far ahead. Returns
+  // how many were moved; call before placeFootholdKeepOuts.
+  int crossPinnedFootholds(double* x) const;
 
   void setInitialStateTarget(const InitialStateTarget& target);
   const InitialStateTarget& initialStateTarget() const { return target_; }

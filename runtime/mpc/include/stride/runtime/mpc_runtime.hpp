@@ -96,6 +96,7 @@ struct MpcCycleRecord {
   double solve_ms = 0.0;
   int iterations = 0;
   int foothold_keep_outs = 0;  // keep-out rows placed (PlannerParams::foothold_keep_out)
+  int footholds_crossed = 0;   // steps in place moved past an edge (PlannerParams::foothold_keep_out_cross)
 };
 
 struct MpcCounters {
@@ -106,6 +107,7 @@ struct MpcCounters {
   int64_t arrivals = 0;         // times the robot stopped at a goal
   int64_t foothold_keep_outs = 0;             // keep-out rows placed, summed over the cycles
   int64_t cycles_with_foothold_keep_outs = 0;
+  int64_t footholds_crossed = 0;              // steps in place moved past an edge, summed
   std::vector<double> solve_ms;   // per cycle, Ipopt wall time
   // The same split: refinements (a plan in force to build on, capped at N iterations) and cold
   // solves from rest (up to first_cycle_max_iterations, the robot standing meanwhile); cycles

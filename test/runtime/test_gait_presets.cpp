@@ -48,8 +48,24 @@ TEST(GaitPresets, SetMapParamSetsTheNamedFieldAndRefusesBadInput) {
   EXPECT_DOUBLE_EQ(p.foothold_slope_power, 2.0) << "a refused value leaves the field as it was";
 }
 
-TEST(GaitPresets, OnlyTheTrotMovesHindLandingsOffSteps) {
+TEST(GaitPresets, TheTrotAndTheWalkMoveHindLandingsOffSteps) {
   EXPECT_TRUE(runtime::gaitPreset(scenario::Gait::Trot, 0.0).hind_step_clearance);
-  EXPECT_FALSE(runtime::gaitPreset(scenario::Gait::Walk, 0.0).hind_step_clearance);
+  EXPECT_TRUE(runtime::gaitPreset(scenario::Gait::Walk, 0.0).hind_step_clearance);
   EXPECT_FALSE(runtime::gaitPreset(scenario::Gait::Lmtr, 0.0).hind_step_clearance);
+}
+
+// The walk's planner settings for steps (its keep-outs, their crossing and riser margins, the
+// shank rows' knee) are valid planner parameters; the trot and LMTR set none.
+TEST(GaitPresets, TheWalkKeepsFootholdsOffEdgesWithValidPlannerSettings) {
+  const runtime::GaitPreset walk = runtime::gaitPreset(scenario::Gait::Walk, 0.0);
+  planner::PlannerParams p;
+  for (const auto& [name, value] : walk.planner_params) planner::setParam(p, name, value);
+  EXPECT_NO_THROW(p.validate());
+  EXPECT_DOUBLE_EQ(p.foothold_keep_out, 0.05);
+  EXPECT_DOUBLE_EQ(p.foothold_keep_out_cross, 0.03);
+  EXPECT_DOUBLE_EQ(p.foothold_keep_out_riser, 0.92);
+  EXPECT_DOUBLE_EQ(p.shank_knee_offset_xy, 0.22);
+  EXPECT_DOUBLE_EQ(p.shank_knee_offset_z, 0.24);
+  EXPECT_TRUE(runtime::gaitPreset(scenario::Gait::Trot, 0.0).planner_params.empty());
+  EXPECT_TRUE(runtime::gaitPreset(scenario::Gait::Lmtr, 0.0).planner_params.empty());
 }

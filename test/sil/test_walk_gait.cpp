@@ -143,15 +143,17 @@ void expectPerceivingStepRun(const std::string& scenario_file, const std::string
 // Measured when added (47feab8): goal at 23.8 s, 7 of 222 cycles fall back, planned footholds
 // >= 5.9 cm and executed >= 5.6 cm from the edge, 42-50 s of wall time. Not robust yet: with the
 // start moved 5, 10, 15 cm ahead it reached, with 2.5 and 20 cm it fell (8.7 s, a hind thigh;
-// 9.9 s, a hind shank on the riser).
+// 9.9 s, a hind shank on the riser). With the walk's keep-outs (session 10): goal at 28.14 s,
+// 6 of 264 fall back, >= 8.8 / 9.0 cm (the hind feet wait 0.92 x 0.20 + 2 cm before the riser).
 TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
-  expectPerceivingStepRun("step_up_0.20.yaml", "walk", 28.0, {1.0}, "up");
+  expectPerceivingStepRun("step_up_0.20.yaml", "walk", 34.0, {1.0}, "up");
 }
 
 // Measured (6a9eef9): goal at 23.68 s, 8 of 215 cycles fall back, planned >= 5.1 cm and executed
 // >= 4.3 cm from the edge. Before 47feab8, when runs differed by whether tick 0's depth frame
 // was fused, it reached in 8 of 10. Not robust yet: with the start moved 5 and 10 cm ahead it fell (9.3 s, 11.4 s,
-// a hind thigh).
+// a hind thigh). With the walk's keep-outs (session 10): goal at 20.80 s, 3 of 189 fall back,
+// >= 6.0 / 7.1 cm.
 TEST(WalkGait, WalkPerceivingGoesDownATwentyCentimetreStepWithoutAFall) {
   expectPerceivingStepRun("step_down_0.20.yaml", "walk", 28.0, {1.0}, "down");
 }
@@ -193,61 +195,45 @@ TEST(TrotGait, TrotPerceivingGoesDownATwentyCentimetreStepWithShadowFillGaitCloc
 // apart, height changes -0.16..0.16 m, edge yaw -15..15 deg) over 3 m from x = 1 m, the goal
 // at x = 3.6 m on the course. Footholds are checked against the true, yawed edges (the
 // summary's distances from SceneTruth: planned touchdowns and the measured feet in mid-stance).
-// The walk preset alone crossed none of seeds 1-6 (every fall a shank on a riser: hind shanks
-// over a riser ahead, front shanks after a step down over the riser behind). Opt-in for these
-// runs: the hind landings' guesses moved off risers (mpc::stepClearFoothold, as the trot) and
-// the shank rows' knee modelled 45 deg from the foot (0.22 m out, 0.24 m up) instead of 60
-// (the contacts of those falls put the shanks at 33-48 deg): 3 of 6 reach (2, 3, 6; 1, 4, 5
-// fall at 28.8, 32.4, 33.5 s, shanks on risers). Not in the walk preset: with them the
-// perceiving walk up the 0.20 m step fell (LH shank at 23.9 s, 58 of 223 cycles falling back).
+// The walk's defaults (runtime::gaitPreset: hind landings off risers, the shank rows' knee at
+// 45 deg, foothold keep-outs 5 cm with steps in place moved over the edge ahead and risers on
+// the knee's side kept 0.92 x rise + 2 cm away), 60 s runs of seeds 1-10 (session 10): 8 reach
+// (1, 2, 3, 4, 6, 7, 8, 9), 7 with every foothold >= 3 cm from an edge (seed 4: 2.8 cm
+// executed); 5 and 10 fall at 13.3 and 24.8 s (LH shank on a riser). Four of the seven are
+// run here.
 namespace {
-const std::string kCourseWalkFlags =
-    " --map-param hind_step_clearance=1 --planner-param shank_knee_offset_xy=0.22 --planner-param shank_knee_offset_z=0.24";
-
-// With --planner-param foothold_keep_out=0.05 too (planner rows keeping each new foothold 5 cm
-// from the edges near its guess, on the guess's side). Courses 1-6, 42 s (60 s for 3 and 5): 2,
-// 4, 6 reach (planned >= 4.3 / 4.0 / 5.1 cm from an edge, executed >= 4.6 / 2.8 / 4.2 cm); 1 falls
-// at 16.0 s, 3 at 43.0 s (RH shank), 5 does not arrive in 60 s (61 of 585 cycles fall back).
-// Variants measured, none better: a 6 cm margin (2, 4 reach, 4 with a planned foothold 1.5 cm
-// from an edge: plans are accepted with up to 5 cm violations; 6 falls), that 5 cm acceptance
-// limit cut to 1 cm (2 falls at 41.2 s, 6 does not arrive), and risers on the knee's side kept
-// 0.92 x rise + 2 cm away (foothold_keep_out_riser: 2, 3, 6 reach; 1, 4, 5 fall).
-const std::string kCourseWalkKeepOutFlags = kCourseWalkFlags + " --planner-param foothold_keep_out=0.05";
-
 // Footholds at least the 3 cm from an edge, planned and executed.
-void expectPerceivingCourseRun(int seed, double duration, const std::string& flags = kCourseWalkFlags) {
+void expectPerceivingCourseRun(int seed, double duration) {
   const std::string file = "stepping_course_walk_" + std::to_string(seed) + ".yaml";
-  const SilRun r = sil("--scenario " + scenario(file) + " --duration " + std::to_string(duration) + " --stop-on-fall" + flags);
+  const SilRun r = sil("--scenario " + scenario(file) + " --duration " + std::to_string(duration) + " --stop-on-fall");
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto& o = r.report["onboard"];
   auto number = [&](const char* key) { return o[key].is_number() ? o[key].get<double>() : -1.0; };
   const double planned_edge = number("min_planned_foothold_edge_distance_m");
   const double executed_edge = number("min_executed_foothold_edge_distance_m");
   EXPECT_EQ(r.report.value("gait", ""), "walk");
-  // The keep-out rows were placed in the runs that ask for them, and only there.
-  const bool keep_outs = flags.find("foothold_keep_out=") != std::string::npos;
-  const int64_t placed = o.value("foothold_keep_outs", int64_t{-1});
-  std::printf("foothold keep-outs: %lld rows in %lld of %d cycles\n", static_cast<long long>(placed),
-              static_cast<long long>(o.value("cycles_with_foothold_keep_outs", int64_t{-1})), o.value("mpc_cycles", 0));
-  if (keep_outs) EXPECT_GT(o.value("cycles_with_foothold_keep_outs", int64_t{0}), o.value("mpc_cycles", 0) / 4);
-  else EXPECT_EQ(placed, 0);
+  std::printf("foothold keep-outs: %lld rows in %lld of %d cycles, %lld steps in place moved over an edge\n",
+              static_cast<long long>(o.value("foothold_keep_outs", int64_t{-1})),
+              static_cast<long long>(o.value("cycles_with_foothold_keep_outs", int64_t{-1})), o.value("mpc_cycles", 0),
+              static_cast<long long>(o.value("footholds_crossed", int64_t{-1})));
+  // The walk's keep-out rows are placed (the first riser is within 0.25 m of the front feet).
+  EXPECT_GT(o.value("cycles_with_foothold_keep_outs", int64_t{0}), o.value("mpc_cycles", 0) / 4);
+  EXPECT_GE(o.value("footholds_crossed", int64_t{-1}), 0);
   expectPerceivingRunSucceeded(r, "walk course seed " + std::to_string(seed), planned_edge, o.value("executed_footholds", 0),
                                executed_edge, 0.03, 40, 80);
 }
 }  // namespace
 
-// Measured when added (lockstep): goal at 37.47 s, 4 of 357 cycles fall back, footholds >= 5.5 cm
-// planned and >= 4.1 cm executed from an edge; ~60 s of wall time.
+// Measured when added (session 10, lockstep): goal at 34.47 s, 5 of 317 cycles fall back,
+// footholds >= 5.3 cm planned and >= 5.0 cm executed from an edge (before the keep-outs' riser
+// margin and crossing: LH's shank on the first riser at 16.0 s).
+TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed1) { expectPerceivingCourseRun(1, 42.0); }
+
+// Goal at 35.05 s, 1 of 329 fall back, >= 7.4 / 6.7 cm.
+TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed2) { expectPerceivingCourseRun(2, 42.0); }
+
+// Goal at 34.35 s, 3 of 348 fall back, >= 4.9 / 4.2 cm.
 TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed3) { expectPerceivingCourseRun(3, 42.0); }
 
-// With the keep-outs: goal at 36.74 s, 3 of 348 cycles fall back, footholds >= 4.3 cm planned and
-// >= 4.6 cm executed from an edge (without them: 2.5 / 2.6 cm, the 3 cm not met).
-TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed2KeepingFootholdsOffEdges) {
-  expectPerceivingCourseRun(2, 42.0, kCourseWalkKeepOutFlags);
-}
-
-// With the keep-outs: goal at 39.08 s, 13 of 374 fall back, footholds >= 5.1 cm planned and
-// >= 4.2 cm executed (without them: 2.5 / 2.4 cm).
-TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed6KeepingFootholdsOffEdges) {
-  expectPerceivingCourseRun(6, 42.0, kCourseWalkKeepOutFlags);
-}
+// Goal at 38.44 s, 5 of 366 fall back, >= 4.2 / 3.7 cm.
+TEST(WalkGait, WalkPerceivingCrossesSteppingCourseSeed6) { expectPerceivingCourseRun(6, 44.0); }

@@ -42,6 +42,17 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     p.foothold_slope_sigma_m = 0.025;
     p.foothold_slope_power = 2.0;
     p.foothold_riser_cost_weight = 100.0;
+    // Stair-step courses (the paper's distribution, seeds 1-10, 3 m, stride_sil --gait walk,
+    // lockstep, perceiving): with all of these 8 of 10 reach the goal, 7 with every foothold at
+    // least 3 cm from an edge (seed 4: 2.8 cm executed; 5 and 10 fall, hind shanks on risers).
+    // Without any: 0 of 6 (seeds 1-6); hind landings off risers + the shank rows' knee at 45 deg:
+    // 3 of 6; + keep-outs 5 cm: 5 of 10; + moving steps in place over the edge ahead: 5 of 10
+    // (other seeds); + risers on the knee's side kept 0.92 x rise + 2 cm away: the 8 of 10. The
+    // perceiving walk up / down the 0.20 m step: goal at 28.14 / 20.80 s (without: 23.8 / 23.7).
+    p.hind_step_clearance = true;
+    p.planner_params = {{"shank_knee_offset_xy", 0.22},   {"shank_knee_offset_z", 0.24},
+                        {"foothold_keep_out", 0.05},      {"foothold_keep_out_cross", 0.03},
+                        {"foothold_keep_out_riser", 0.92}};
   } else {
     // Trot: diagonal pairs (LF+RH, RF+LH) half a cycle apart, 0.3 s swings.
     p.rate_hz = 10.0;

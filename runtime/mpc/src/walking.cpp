@@ -77,6 +77,7 @@ WalkingStack::WalkingStack(const WalkingOptions& options, const robot::RobotDesc
   params_.swing_path_max_vertical_acceleration = preset_.swing_max_vertical_acceleration;
   const int max_iterations = options_.max_iterations > 0 ? options_.max_iterations : preset_.max_iterations;
   if (max_iterations <= preset_.few_iterations) params_.duration_window = preset_.few_iterations_duration_window;
+  for (const auto& [name, value] : preset_.planner_params) planner::setParam(params_, name, value);
   for (const auto& [name, value] : options_.planner_params) planner::setParam(params_, name, value);
   mpc::MpcConfig cfg;
   cfg.gait = preset_.gait;

@@ -18,6 +18,8 @@
 
 #include <atomic>
 #include <memory>
+#include <utility>
+#include <vector>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -60,6 +62,9 @@ struct GaitPreset {
   // in the base frame): it reaches less far down, where the box let a front foot plan 0.73 m
   // below its hip (the leg reaches 0.63 m) and land in the air on a step down.
   double range_of_motion_raise_m = 0.0;
+  // The gait's planner settings (planner::setParam names), applied after the stack's own and
+  // before --planner-param (which still wins).
+  std::vector<std::pair<std::string, double>> planner_params;
 };
 // Sets one of the preset's map and foothold fields by its name without the prefix
 // (shadow_fill_radius_m, slope_sigma_m, slope_power, slope_weight, riser_cost_weight, riser_cost_falloff,

@@ -144,7 +144,9 @@ void expectPerceivingStepRun(const std::string& scenario_file, const std::string
 // >= 5.9 cm and executed >= 5.6 cm from the edge, 42-50 s of wall time. Not robust yet: with the
 // start moved 5, 10, 15 cm ahead it reached, with 2.5 and 20 cm it fell (8.7 s, a hind thigh;
 // 9.9 s, a hind shank on the riser). With the walk's keep-outs (session 10): goal at 28.14 s,
-// 6 of 264 fall back, >= 8.8 / 9.0 cm (the hind feet wait 0.92 x 0.20 + 2 cm before the riser).
+// 6 of 264 fall back, >= 8.8 / 9.0 cm (the hind feet wait 0.92 x 0.20 + 2 cm before the riser);
+// from starts moved 2.5, 5, 10, 15, 20 cm: 5, 15, 20 reach, 2.5 and 10 fall (14.1 s LF shank,
+// 7.5 s LF thigh on the edge).
 TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
   expectPerceivingStepRun("step_up_0.20.yaml", "walk", 34.0, {1.0}, "up");
 }
@@ -153,7 +155,7 @@ TEST(WalkGait, WalkPerceivingGoesUpATwentyCentimetreStepWithoutAFall) {
 // >= 4.3 cm from the edge. Before 47feab8, when runs differed by whether tick 0's depth frame
 // was fused, it reached in 8 of 10. Not robust yet: with the start moved 5 and 10 cm ahead it fell (9.3 s, 11.4 s,
 // a hind thigh). With the walk's keep-outs (session 10): goal at 20.80 s, 3 of 189 fall back,
-// >= 6.0 / 7.1 cm.
+// >= 6.0 / 7.1 cm; from starts moved 2.5, 5, 10, 15, 20 cm all five reach (18.7-23.0 s).
 TEST(WalkGait, WalkPerceivingGoesDownATwentyCentimetreStepWithoutAFall) {
   expectPerceivingStepRun("step_down_0.20.yaml", "walk", 28.0, {1.0}, "down");
 }

@@ -86,7 +86,8 @@ struct PlannerParams {
   // > 0: each new foothold is kept this far (m, foothold centre to the edge line) on its side of
   // the terrain edges near it, as linear rows (group "foothold_keep_out", 4 per foot), placed
   // from the guess by TrajectoryProblem::placeFootholdKeepOuts. The slope cost alone let walk
-  // footholds on stair-step courses come 2.4 cm from an edge. 0: off (no rows).
+  // footholds on stair-step courses come 2.4 cm from an edge. 0: off (no rows; the walk's preset
+  // sets 0.05, with foothold_keep_out_cross 0.03 and foothold_keep_out_riser 0.92).
   double foothold_keep_out = 0.0;
   // > 0: an edge on the knee's side of a new foothold (ahead of a hind foot, behind a front foot:
   // the knees point inwards) that rises by dh away from it keeps the foothold

@@ -18,11 +18,11 @@
 
 #include <atomic>
 #include <memory>
-#include <utility>
-#include <vector>
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 namespace lcm {
 class LCM;

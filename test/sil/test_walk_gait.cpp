@@ -218,9 +218,10 @@ void expectPerceivingCourseRun(int seed, double duration) {
               static_cast<long long>(o.value("foothold_keep_outs", int64_t{-1})),
               static_cast<long long>(o.value("cycles_with_foothold_keep_outs", int64_t{-1})), o.value("mpc_cycles", 0),
               static_cast<long long>(o.value("footholds_crossed", int64_t{-1})));
-  // The walk's keep-out rows are placed (the first riser is within 0.25 m of the front feet).
+  // The walk's keep-out rows are placed (the first riser is within 0.25 m of the front feet),
+  // and steps in place before an edge were moved over it (seeds 1, 2, 3, 6: 6, 8, 6, 6 times).
   EXPECT_GT(o.value("cycles_with_foothold_keep_outs", int64_t{0}), o.value("mpc_cycles", 0) / 4);
-  EXPECT_GE(o.value("footholds_crossed", int64_t{-1}), 0);
+  EXPECT_GT(o.value("footholds_crossed", int64_t{0}), 0);
   expectPerceivingRunSucceeded(r, "walk course seed " + std::to_string(seed), planned_edge, o.value("executed_footholds", 0),
                                executed_edge, 0.03, 40, 80);
 }

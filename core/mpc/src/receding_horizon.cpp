@@ -384,20 +384,8 @@ std::vector<double> heuristicGuess(const planner::TrajectoryProblem& problem, co
     // moving the front landings too fell sooner (a front foot dragged onto the edge).
     const bool hind = options.hind_step_clearance && i >= 2;
     const Vec2 xy = hind ? stepClearFoothold(ter, nominal_xy, Vec2(std::cos(yaw), std::sin(yaw)), options.clearance) : nominal_xy;
-    const Vec3 P2(xy.x(), xy.y(), ter.height(xy.x(), xy.y()) + L.model.foot_radius);
-    const Vec3 P1(b[planner::foot_var::kStance1Pos], b[planner::foot_var::kStance1Pos + 1], b[planner::foot_var::kStance1Pos + 2]);
-    const Vec3 apex_old(b[planner::foot_var::kApexPos], b[planner::foot_var::kApexPos + 1], b[planner::foot_var::kApexPos + 2]);
-    const Vec3 P2_old(b[planner::foot_var::kStance2Pos], b[planner::foot_var::kStance2Pos + 1], b[planner::foot_var::kStance2Pos + 2]);
     // Same apex height above the footholds as the naive guess gave; centred between them.
-    Vec3 apex = 0.5 * (P1 + P2);
-    apex.z() = std::max(P1.z(), P2.z()) + (apex_old.z() - std::max(P1.z(), P2_old.z()));
-    const Vec3 va = 1.5 * (P2 - P1) / b[planner::foot_var::kSwingDuration];
-    for (int d = 0; d < 3; ++d) {
-      b[planner::foot_var::kStance2Pos + d] = P2[d];
-      b[planner::foot_var::kApexPos + d] = apex[d];
-    }
-    b[planner::foot_var::kApexVelXY] = va.x();
-    b[planner::foot_var::kApexVelXY + 1] = va.y();
+    planner::moveLanding(L, i, Vec3(xy.x(), xy.y(), ter.height(xy.x(), xy.y()) + L.model.foot_radius), x.data());
   }
   // Forces where the previous plan covers them: its force (and rate) at each force node's time,
   // so the reused base accelerations come with the forces that made them.

@@ -244,6 +244,21 @@ InitialStateTarget initialStateTargetFromTask(const Task& task) {
   return t;
 }
 
+void moveLanding(const ProblemLayout& layout, int foot, const Vec3& P2, double* x) {
+  double* b = x + layout.feet[static_cast<size_t>(foot)].offset;
+  const Vec3 P1(b[foot_var::kStance1Pos], b[foot_var::kStance1Pos + 1], b[foot_var::kStance1Pos + 2]);
+  const double lift = b[foot_var::kApexPos + 2] - std::max(P1.z(), b[foot_var::kStance2Pos + 2]);
+  Vec3 apex = 0.5 * (P1 + P2);
+  apex.z() = std::max(P1.z(), P2.z()) + lift;
+  const Vec3 va = 1.5 * (P2 - P1) / b[foot_var::kSwingDuration];
+  for (int d = 0; d < 3; ++d) {
+    b[foot_var::kStance2Pos + d] = P2[d];
+    b[foot_var::kApexPos + d] = apex[d];
+  }
+  b[foot_var::kApexVelXY] = va.x();
+  b[foot_var::kApexVelXY + 1] = va.y();
+}
+
 std::string ProblemLayout::variableName(int index) const {
   std::ostringstream s;
   const int nb = num_base_nodes * base_var::kStride;
@@ -839,23 +854,9 @@ int TrajectoryProblem::crossPinnedFootholds(double* x) const {
     const double step = *ahead + Ly.params.foothold_keep_out + 0.02;
     // Only towards the goal: where the foot stands at the goal pose is at least that far ahead
     // (a robot stopping before an edge steps in place there and stays).
-    const double cg = std::cos(task_.goal.yaw), sg = std::sin(task_.goal.yaw);
-    const Vec3& nf = Ly.model.nominal_foot[static_cast<size_t>(i)];
-    const Vec2 at_goal(task_.goal.x + cg * nf.x() - sg * nf.y(), task_.goal.y + sg * nf.x() + cg * nf.y());
-    if (heading.dot(at_goal - p2) < step) continue;
+    if (heading.dot(impl_->p2_ref[static_cast<size_t>(i)] - p2) < step) continue;
     const Vec2 q = p2 + step * heading;
-    const Vec3 P1(b[foot_var::kStance1Pos], b[foot_var::kStance1Pos + 1], b[foot_var::kStance1Pos + 2]);
-    const Vec3 P2(q.x(), q.y(), ter.height(q.x(), q.y()) + Ly.model.foot_radius);
-    const double lift = b[foot_var::kApexPos + 2] - std::max(P1.z(), b[foot_var::kStance2Pos + 2]);
-    Vec3 apex = 0.5 * (P1 + P2);
-    apex.z() = std::max(P1.z(), P2.z()) + lift;
-    const Vec3 va = 1.5 * (P2 - P1) / sw;
-    for (int d = 0; d < 3; ++d) {
-      b[foot_var::kStance2Pos + d] = P2[d];
-      b[foot_var::kApexPos + d] = apex[d];
-    }
-    b[foot_var::kApexVelXY] = va.x();
-    b[foot_var::kApexVelXY + 1] = va.y();
+    moveLanding(Ly, i, Vec3(q.x(), q.y(), ter.height(q.x(), q.y()) + Ly.model.foot_radius), x);
     ++moved;
   }
   return moved;

@@ -79,6 +79,11 @@ struct InitialStateTarget {
 };
 InitialStateTarget initialStateTargetFromTask(const Task& task);
 
+// Moves foot `foot`'s new foothold (second stance) in the variable vector x to P2 and re-centres
+// its swing: the apex midway between the footholds, as high above the higher one as before, its
+// velocity the straight line's (1.5 (P2 - P1) / swing duration).
+void moveLanding(const ProblemLayout& layout, int foot, const Vec3& P2, double* x);
+
 // A foothold row n . P2_xy >= offset (PlannerParams::foothold_keep_out): the foot's new foothold
 // on its side of a terrain edge.
 struct FootholdKeepOut {

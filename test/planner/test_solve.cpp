@@ -218,6 +218,53 @@ TEST(SolveApi, CappedSolveReturnsItsLeastViolatingIterate) {
   EXPECT_EQ(r.stats.returned_iteration, r.stats.iterations);
 }
 
+// force_variable_scale changes only the units Ipopt works in: the same problem is solved (cost
+// and violation), and the iterates it reports and returns are in our units (forces in N).
+TEST(SolveApi, ForceVariableScalingSolvesTheSameProblemInOurUnits) {
+  const auto tf = test::loadCase("trot_1.2s_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  const std::vector<double> guess = init::naiveGuess(p);
+  SolverOptions o;
+  o.max_iterations = tf.max_iterations;
+  o.exact_hessian = true;
+  const SolveResult plain = solve(p, guess, o);
+  o.force_variable_scale = 0.05;
+  const SolveResult scaled = solve(p, guess, o);
+  ASSERT_TRUE(plain.stats.converged) << plain.stats.status;
+  ASSERT_TRUE(scaled.stats.converged) << scaled.stats.status;
+  EXPECT_LE(scaled.stats.final_inf_pr, 1e-4);
+  EXPECT_NEAR(scaled.stats.final_cost, plain.stats.final_cost, 0.02 * plain.stats.final_cost);
+  EXPECT_NEAR(scaled.stats.final_cost, p.cost(scaled.point.x.data()), 1e-9);
+  // The same rows: inf_pr at iteration 0 is the guess's, whatever the variables' scaling.
+  ASSERT_FALSE(scaled.stats.per_iteration.empty());
+  EXPECT_NEAR(scaled.stats.per_iteration[0].inf_pr, plain.stats.per_iteration[0].inf_pr,
+              1e-9 * plain.stats.per_iteration[0].inf_pr);
+  const auto max_force = [&](const std::vector<double>& x) {
+    double m = 0.0;
+    for (const FootLayout& f : p.layout()->feet)
+      for (int j = f.offset + foot_var::kForces; j < f.offset + f.size; ++j) m = std::max(m, std::abs(x[static_cast<size_t>(j)]));
+    return m;
+  };
+  const double f_plain = max_force(plain.point.x);
+  EXPECT_NEAR(max_force(scaled.point.x), f_plain, 0.2 * f_plain);
+  // Capped solves that return an earlier iterate return it unscaled too (limited-memory Hessian,
+  // as in CappedSolveReturnsItsLeastViolatingIterate: some caps stop after a better iterate).
+  int earlier = 0;
+  SolverOptions capped;
+  capped.force_variable_scale = 0.05;
+  for (int cap : {4, 6, 8, 10, 12}) {
+    capped.max_iterations = cap;
+    const SolveResult r = solve(p, guess, capped);
+    EXPECT_NEAR(r.stats.final_inf_pr, p.maxViolation(r.point.x.data()), 1e-12);
+    if (r.stats.returned_iteration < r.stats.iterations) {
+      ++earlier;
+      EXPECT_GT(max_force(r.point.x), 0.3 * f_plain) << "cap " << cap << ": forces of a scaled iterate";
+    }
+  }
+  EXPECT_GT(earlier, 0) << "no capped solve returned an earlier iterate: the unscaling is not exercised";
+  RecordProperty("caps_with_an_earlier_best_iterate", earlier);
+}
+
 TEST(BadTasks, AreRejectedWithAClearMessage) {
   const PlannerModel& m = test::robotModel();
   const PlannerParams params;

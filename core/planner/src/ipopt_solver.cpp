@@ -169,6 +169,37 @@ class Tnlp final : public Ipopt::TNLP {
     }
     return true;
   }
+  // With force_variable_scale > 0 (nlp_scaling_method user-scaling): Ipopt works on the force
+  // variables multiplied by it; rows and objective get the factors Ipopt's gradient-based
+  // method gives them at the start (largest gradient entry at most 100, in our units), so the
+  // scaled rows, and with them inf_pr, are the same as without.
+  bool get_scaling_parameters(Number& obj_scaling, bool& use_x_scaling, Index n, Number* x_scaling, bool& use_g_scaling,
+                              Index m, Number* g_scaling) override {
+    x_scaling_.assign(static_cast<std::size_t>(n), 1.0);
+    for (const FootLayout& f : problem_.layout()->feet)
+      for (int j = f.offset + foot_var::kForces; j < f.offset + f.size; ++j)
+        x_scaling_[static_cast<std::size_t>(j)] = options_.force_variable_scale;
+    std::copy(x_scaling_.begin(), x_scaling_.end(), x_scaling);
+    use_x_scaling = true;
+    constexpr double kMaxGradient = 100.0;  // Ipopt's nlp_scaling_max_gradient default
+    std::vector<double> grad(static_cast<std::size_t>(n));
+    problem_.costGradient(x0_.data(), grad.data());
+    double gmax = 0.0;
+    for (double v : grad) gmax = std::max(gmax, std::abs(v));
+    obj_scaling = gmax > kMaxGradient ? kMaxGradient / gmax : 1.0;
+    std::vector<double> values(static_cast<std::size_t>(problem_.jacobianNonZeros())), row_max(static_cast<std::size_t>(m), 0.0);
+    problem_.jacobianValues(x0_.data(), values.data());
+    for (std::size_t e = 0; e < values.size(); ++e) {
+      const auto r = static_cast<std::size_t>(problem_.jacobianRows()[e]);
+      row_max[r] = std::max(row_max[r], std::abs(values[e]));
+    }
+    for (Index i = 0; i < m; ++i) {
+      const double v = row_max[static_cast<std::size_t>(i)];
+      g_scaling[i] = v > kMaxGradient ? kMaxGradient / v : 1.0;
+    }
+    use_g_scaling = true;
+    return true;
+  }
   Ipopt::SolverReturn final_status_ = Ipopt::UNASSIGNED;
   // The least-violating iterate seen (unscaled max violation), for return_best_iterate.
   std::vector<double> best_x;
@@ -193,6 +224,8 @@ class Tnlp final : public Ipopt::TNLP {
       std::fill(scratch_x_.begin(), scratch_x_.end(), dx->Scalar());
     else
       std::copy(dx->Values(), dx->Values() + dx->Dim(), scratch_x_.begin());
+    if (!x_scaling_.empty())
+      for (std::size_t j = 0; j < scratch_x_.size(); ++j) scratch_x_[j] /= x_scaling_[j];
     if (!provider_) {
       kept_x_.insert(kept_x_.end(), scratch_x_.begin(), scratch_x_.end());
       kept_iteration_.push_back(iter);
@@ -208,7 +241,7 @@ class Tnlp final : public Ipopt::TNLP {
       best_iteration = iter;
     }
   }
-  std::vector<double> scratch_x_, kept_x_;
+  std::vector<double> scratch_x_, kept_x_, x_scaling_;
   std::vector<Index> kept_iteration_;
 
  public:
@@ -351,6 +384,7 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
   opt.SetNumericValue("acceptable_constr_viol_tol", options.constraint_tolerance);
   opt.SetStringValue("jacobian_approximation", "exact");
   opt.SetIntegerValue("min_refinement_steps", options.min_refinement_steps);
+  if (options.force_variable_scale > 0.0) opt.SetStringValue("nlp_scaling_method", "user-scaling");
   const bool have_duals = duals && duals->z_lower.size() == x0.size() && duals->z_upper.size() == x0.size() &&
                           static_cast<int>(duals->lambda.size()) == problem.numConstraints();
   if (options.warm_start) {

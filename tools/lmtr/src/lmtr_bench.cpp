@@ -30,6 +30,9 @@ struct BenchOptions {
   int first_task = 0;
   // Diagnosis, not LMTR: z is the expert pair's z whose decoded tau is nearest to the expert's own
   // tau of the cycle (the best any look-up over the pairs could choose), an upper bound for z selection.
+  // Diagnosis: both guesses start from the converged solution's duals of the cycle's problem
+  // (solved long from the LMTR guess), to see what dual information alone could buy.
+  bool oracle_duals = false;
   bool oracle_z = false;  // tasks first_task .. first_task + tasks - 1 of the seed (to look at a few)
   int cycles = 3;
   int max_iterations = 40;
@@ -42,6 +45,7 @@ struct BenchOptions {
   std::string out_json, png;
   std::vector<std::pair<std::string, std::string>> ipopt_options;  // applied to every solve
   bool exact_hessian = false;
+  double force_scale = 0.0;    // SolverOptions::force_variable_scale of every solve (0: off)
   double warm_start_mu = 0.0;  // > 0: SolverOptions::warm_start with this mu_init
   // Where the receding-horizon tasks come from: "expert" (default): the segments of held-out
   // expert chains (the training data's generator with another seed, so the same distribution
@@ -227,6 +231,10 @@ BenchOptions parse(const std::vector<std::string>& args) {
       o.exact_hessian = true;
       continue;
     }
+    if (a == "--oracle-duals") {
+      o.oracle_duals = true;
+      continue;
+    }
     if (a == "--oracle-z") {
       o.oracle_z = true;
       continue;
@@ -256,6 +264,7 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else if (a == "--decoder-runs") o.decoder_runs = std::stoi(v);
     else if (a == "--out-json") o.out_json = v;
     else if (a == "--warm-start-mu") o.warm_start_mu = std::stod(v);
+    else if (a == "--force-scale") o.force_scale = std::stod(v);
     else if (a == "--chain") {
       if (v != "expert" && v != "lmtr") throw std::invalid_argument("--chain must be 'expert' or 'lmtr'");
       o.chain = v;
@@ -343,6 +352,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
     so.max_iterations = o.max_iterations;
     so.ipopt_options = o.ipopt_options;
     so.exact_hessian = o.exact_hessian;
+    so.force_variable_scale = o.force_scale;
     if (o.warm_start_mu > 0.0) {
       so.warm_start = true;
       so.warm_start_mu = o.warm_start_mu;
@@ -457,9 +467,21 @@ int runLmtrBench(const std::vector<std::string>& args) {
             }
           }
         }
-        const planner::SolveResult r_lmtr = planner::solve(*problem, x_lmtr, so);
-        heur.add(planner::solve(*problem, x_heur, so), o.acceptable_inf_pr);
-        naive.add(planner::solve(*problem, x_naive, so), o.acceptable_inf_pr);
+        planner::PrimalDual oracle;
+        const planner::PrimalDual* duals = nullptr;
+        if (o.oracle_duals) {
+          planner::SolverOptions long_so = so;
+          long_so.max_iterations = 300;
+          const auto converged = planner::solve(*problem, x_lmtr, long_so);
+          oracle = converged.point;
+          duals = &oracle;
+          if (!o.json_only)
+            std::fprintf(stderr, "task %d cycle %d: oracle duals from a %d-iteration solve (converged %d, duals %s)\n", t, k,
+                         converged.stats.iterations, converged.stats.converged ? 1 : 0, oracle.lambda.empty() ? "missing" : "kept");
+        }
+        const planner::SolveResult r_lmtr = planner::solve(*problem, x_lmtr, so, nullptr, duals);
+        heur.add(planner::solve(*problem, x_heur, so, nullptr, duals), o.acceptable_inf_pr);
+        naive.add(planner::solve(*problem, x_naive, so, nullptr, duals), o.acceptable_inf_pr);
         lm.add(r_lmtr, o.acceptable_inf_pr);
         ++cycles_run;
         if (!o.json_only)

@@ -80,6 +80,10 @@ struct SolverOptions {
   bool exact_hessian = false;
   // With exact_hessian: leave the constraints' curvature out (cost Hessian only).
   bool objective_only_hessian = false;
+  // > 0: Ipopt sees each force variable multiplied by this (user scaling; rows and objective
+  // scaled as Ipopt's gradient-based method would, in those units). 0: Ipopt's gradient-based
+  // scaling of rows and objective, variables unscaled.
+  double force_variable_scale = 0.0;
   int limited_memory_max_history = 6; // used when exact_hessian is false
   int print_level = 0;
   // "ldl": the planner's own sparse LDL^T (kkt_ldl.hpp) through Ipopt's MA27 interface; "mumps":

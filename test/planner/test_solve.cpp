@@ -263,6 +263,10 @@ TEST(SolveApi, ForceVariableScalingSolvesTheSameProblemInOurUnits) {
   }
   EXPECT_GT(earlier, 0) << "no capped solve returned an earlier iterate: the unscaling is not exercised";
   RecordProperty("caps_with_an_earlier_best_iterate", earlier);
+  capped.force_variable_scale = -1.0;
+  expectThrowsWith([&] { solve(p, guess, capped); }, "force_variable_scale");
+  capped.force_variable_scale = std::nan("");
+  expectThrowsWith([&] { solve(p, guess, capped); }, "force_variable_scale");
 }
 
 TEST(BadTasks, AreRejectedWithAClearMessage) {

@@ -350,6 +350,9 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
     if (!std::isfinite(x0[i]))
       throw std::invalid_argument("solve: guess value " + problem.layout()->variableName(static_cast<int>(i)) +
                                   " is not finite");
+  if (!(options.force_variable_scale >= 0.0) || !std::isfinite(options.force_variable_scale))
+    throw std::invalid_argument("solve: force_variable_scale must be finite and >= 0 (0: off), not " +
+                                std::to_string(options.force_variable_scale));
   SolveResult result;
   const auto t0 = Clock::now();
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();

@@ -60,7 +60,7 @@ const char* kUsage =
     "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
     "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose] [--oracle-z]\n"
-    "                         [--exact-hessian] [--warm-start-mu MU] [--chain expert|lmtr]";
+    "                         [--exact-hessian] [--warm-start-mu MU] [--force-scale S] [--chain expert|lmtr] [--oracle-duals]";
 
 double threadCpuMs() {
   timespec ts{};
@@ -279,6 +279,7 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else throw std::invalid_argument("unknown option '" + a + "'");
   }
   if (o.model.empty()) throw std::invalid_argument("--model FILE is required");
+  if (!(o.force_scale >= 0.0) || !std::isfinite(o.force_scale)) throw std::invalid_argument("--force-scale must be >= 0 (0: off)");
   if (o.first_task < 0) throw std::invalid_argument("--first-task must be >= 0");
   if (o.tasks < 1 || o.cycles < 1 || o.max_iterations < 1 || o.decoder_runs < 1)
     throw std::invalid_argument("--tasks, --cycles, --max-iter and --decoder-runs must be >= 1");
@@ -535,6 +536,8 @@ int runLmtrBench(const std::vector<std::string>& args) {
     fig7["solver"] = json{{"max_iterations", o.max_iterations},
                           {"hessian", o.exact_hessian ? "exact" : "limited-memory"},
                           {"warm_start_mu", o.warm_start_mu > 0.0 ? json(o.warm_start_mu) : json(nullptr)},
+                          {"force_variable_scale", o.force_scale > 0.0 ? json(o.force_scale) : json(nullptr)},
+                          {"oracle_duals", o.oracle_duals},
                           {"lmtr_guess_c2", o.guess.make_base_c2},
                           {"lmtr_guess_force_fit", o.guess.fit_forces},
                           {"lmtr_guess_force_ridge", o.guess.force_ridge}};

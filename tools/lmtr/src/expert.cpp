@@ -172,6 +172,7 @@ std::vector<ExpertSegment> solveExpert(const planner::PlannerModel& model, const
   planner::Task state = initialTask(model, sh);
   planner::SolverOptions so;
   so.max_iterations = o.max_iterations;
+  so.exact_hessian = o.exact_hessian;
   for (int k = 0; k < o.segments; ++k) {
     ExpertSegment seg = segmentTask(sh, state, k * o.replan_period, o, params);
     try {

@@ -39,6 +39,10 @@ int main(int argc, char** argv) {
       else if (a == "--gamma-lead") o.gamma_lead = std::stod(v);
       else if (a == "--lateral-max") o.lateral_max = std::stod(v);
       else if (a == "--yaw-max-deg") o.yaw_max_deg = std::stod(v);
+      else if (a == "--hessian") {
+        if (v != "exact" && v != "limited-memory") throw std::invalid_argument("--hessian must be 'exact' or 'limited-memory'");
+        o.exact_hessian = v == "exact";
+      }
       else throw std::invalid_argument("unknown option '" + a + "'");
       tool_args.push_back(a);
       tool_args.push_back(v);
@@ -52,7 +56,8 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "stride_lmtr_gen: %s\nusage: stride_lmtr_gen --kind flat|terrain --out DIR --tasks N "
                          "[--seed S] [--segments K] [--max-iter N] [--speed-min V] [--speed-max V] [--replan-period S]\n"
-                         "       [--gamma-lead S] [--lateral-max M] [--yaw-max-deg D] [--jobs J | --shard i --of N | --finalize --of N]\n",
+                         "       [--gamma-lead S] [--lateral-max M] [--yaw-max-deg D] [--hessian exact|limited-memory]\n"
+                         "       [--jobs J | --shard i --of N | --finalize --of N]\n",
                  e.what());
     return 2;
   }
@@ -70,11 +75,11 @@ int main(int argc, char** argv) {
   std::snprintf(gen, sizeof(gen),
                 "{\"tool\":\"stride_lmtr_gen\",\"kind\":\"%s\",\"seed\":%llu,\"tasks\":%lld,\"segments\":%d,"
                 "\"replan_period\":%g,\"gamma_lead\":%g,\"max_iterations\":%d,\"lateral_max\":%g,\"yaw_max_deg\":%g,"
-                "\"speed\":[%g,%g],\"horizon\":%g,\"planner\":{\"dt_base_poly\":%g,\"dt_dynamics\":%g,"
+                "\"speed\":[%g,%g],\"hessian\":\"%s\",\"horizon\":%g,\"planner\":{\"dt_base_poly\":%g,\"dt_dynamics\":%g,"
                 "\"dt_range_of_motion\":%g,\"duration_window\":%g,\"force_polys_per_stance\":%d}}",
                 spec.kind.c_str(), static_cast<unsigned long long>(o.seed), static_cast<long long>(shard.num_tasks),
                 o.segments, o.replan_period, o.gamma_lead, o.max_iterations, o.lateral_max, o.yaw_max_deg, o.speed_min,
-                o.speed_max, lmtr::kSegmentHorizon, params.dt_base_poly, params.dt_dynamics, params.dt_range_of_motion,
+                o.speed_max, o.exact_hessian ? "exact" : "limited-memory", lmtr::kSegmentHorizon, params.dt_base_poly, params.dt_dynamics, params.dt_range_of_motion,
                 params.duration_window, params.force_polys_per_stance);
   spec.generator_json = gen;
   const auto task = [&](std::int64_t index, std::vector<double>* records) {

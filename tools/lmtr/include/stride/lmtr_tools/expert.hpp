@@ -28,6 +28,9 @@ struct ExpertOptions {
   double replan_period = 0.4;   // s between segment starts (2.5 Hz)
   double gamma_lead = 1.6;      // s: gamma is the intended pose this long after a segment's start
   int max_iterations = 300;     // the expert's iteration cap
+  // Ipopt's exact Hessian for the experts (the Fig. 7 refinement's solver) instead of the
+  // limited-memory quasi-Newton the MPC uses.
+  bool exact_hessian = false;
   double lateral_max = 0.25;    // m, |y0|
   double yaw_max_deg = 25.0;    // |yaw0|
   double speed_min = 0.2, speed_max = 0.5;  // m/s along the line

@@ -163,3 +163,35 @@ TEST(LmtrSegment, InitializerConfigurationAndModelErrors) {
     EXPECT_NE(std::string(e.what()).find("needs x in R^35"), std::string::npos) << e.what();
   }
 }
+
+// Decoded values a regression leaves just off an active bound go onto it; values inside stay.
+TEST(LmtrSegment, SnapToNearbyBoundsPutsNearlyActiveVariablesOnTheirBounds) {
+  const Fixture& f = fixture();
+  ASSERT_FALSE(f.segments.empty());
+  planner::TrajectoryProblem problem(f.model, f.params, f.segments[0].task);
+  const planner::ProblemLayout& L = *problem.layout();
+  std::vector<double> lo(static_cast<std::size_t>(problem.numVariables())), hi(lo.size());
+  problem.variableBounds(lo.data(), hi.data());
+  std::vector<double> v = f.segments[0].result.solution.variables();
+  const auto sw = [&](int foot) { return static_cast<std::size_t>(L.footVar(foot, planner::foot_var::kSwingDuration)); };
+  const double range = hi[sw(0)] - lo[sw(0)];
+  ASSERT_GT(range, 0.0);
+  v[sw(0)] = lo[sw(0)] + 0.01 * range;  // within 2 %: snapped down
+  v[sw(1)] = hi[sw(1)] - 0.01 * range;  // snapped up
+  v[sw(2)] = lo[sw(2)] + 0.30 * range;  // inside: kept
+  const std::vector<double> before = v;
+  lmtr::snapToNearbyBounds(problem, 0.02, &v);
+  EXPECT_EQ(v[sw(0)], lo[sw(0)]);
+  EXPECT_EQ(v[sw(1)], hi[sw(1)]);
+  EXPECT_EQ(v[sw(2)], before[sw(2)]);
+  for (std::size_t j = 0; j < v.size(); ++j) {
+    EXPECT_GE(v[j], std::min(lo[j], before[j]));
+    EXPECT_LE(v[j], std::max(hi[j], before[j]));
+    if (!(lo[j] > -1e19 && hi[j] < 1e19)) {
+      EXPECT_EQ(v[j], before[j]) << "variable " << L.variableName(static_cast<int>(j));
+    }
+  }
+  EXPECT_THROW(lmtr::snapToNearbyBounds(problem, 0.5, &v), std::invalid_argument);
+  std::vector<double> shorter(v.begin(), v.end() - 1);
+  EXPECT_THROW(lmtr::snapToNearbyBounds(problem, 0.02, &shorter), std::invalid_argument);
+}

@@ -158,6 +158,21 @@ void fitForcesToDynamics(const planner::TrajectoryProblem& problem, std::vector<
   for (int j = 0; j < cols; ++j) x[static_cast<std::size_t>(force_vars[static_cast<std::size_t>(j)])] += step[j];
 }
 
+void snapToNearbyBounds(const planner::TrajectoryProblem& problem, double fraction, std::vector<double>* guess) {
+  if (!(fraction >= 0.0 && fraction < 0.5)) throw std::invalid_argument("snapToNearbyBounds: fraction must be in [0, 0.5)");
+  std::vector<double>& v = *guess;
+  if (static_cast<int>(v.size()) != problem.numVariables())
+    throw std::invalid_argument("snapToNearbyBounds: guess size differs from the problem's");
+  std::vector<double> lo(v.size()), hi(v.size());
+  problem.variableBounds(lo.data(), hi.data());
+  for (std::size_t j = 0; j < v.size(); ++j) {
+    if (!(lo[j] > -1e19 && hi[j] < 1e19 && hi[j] > lo[j])) continue;
+    const double tol = fraction * (hi[j] - lo[j]);
+    if (v[j] - lo[j] <= tol) v[j] = lo[j];
+    else if (hi[j] - v[j] <= tol) v[j] = hi[j];
+  }
+}
+
 std::vector<double> LmtrInitializer::guess(const planner::TrajectoryProblem& problem) {
   if (!prepared_) throw std::logic_error("LmtrInitializer::guess before prepare");
   std::vector<double> v = decodeSegment(tau_, frame_, *problem.layout());
@@ -170,6 +185,7 @@ std::vector<double> LmtrInitializer::guess(const planner::TrajectoryProblem& pro
     fitForcesToDynamics(problem, &v, guess_options_.force_ridge);
     projectOntoInitialState(problem, &v);
   }
+  if (guess_options_.snap_bound_fraction > 0.0) snapToNearbyBounds(problem, guess_options_.snap_bound_fraction, &v);
   return v;
 }
 

@@ -60,7 +60,7 @@ const char* kUsage =
     "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
     "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose] [--oracle-z]\n"
-    "                         [--exact-hessian] [--warm-start-mu MU] [--force-scale S] [--chain expert|lmtr] [--oracle-duals]";
+    "                         [--exact-hessian] [--warm-start-mu MU] [--force-scale S] [--snap-bounds F] [--chain expert|lmtr] [--oracle-duals]";
 
 double threadCpuMs() {
   timespec ts{};
@@ -270,6 +270,7 @@ BenchOptions parse(const std::vector<std::string>& args) {
       o.chain = v;
     }
     else if (a == "--force-ridge") o.guess.force_ridge = std::stod(v);
+    else if (a == "--snap-bounds") o.guess.snap_bound_fraction = std::stod(v);
     else if (a == "--png") o.png = v;
     else if (a == "--ipopt") {
       const auto eq = v.find('=');
@@ -279,6 +280,8 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else throw std::invalid_argument("unknown option '" + a + "'");
   }
   if (o.model.empty()) throw std::invalid_argument("--model FILE is required");
+  if (!(o.guess.snap_bound_fraction >= 0.0 && o.guess.snap_bound_fraction < 0.5))
+    throw std::invalid_argument("--snap-bounds must be in [0, 0.5)");
   if (!(o.force_scale >= 0.0) || !std::isfinite(o.force_scale)) throw std::invalid_argument("--force-scale must be >= 0 (0: off)");
   if (o.first_task < 0) throw std::invalid_argument("--first-task must be >= 0");
   if (o.tasks < 1 || o.cycles < 1 || o.max_iterations < 1 || o.decoder_runs < 1)
@@ -540,7 +543,8 @@ int runLmtrBench(const std::vector<std::string>& args) {
                           {"oracle_duals", o.oracle_duals},
                           {"lmtr_guess_c2", o.guess.make_base_c2},
                           {"lmtr_guess_force_fit", o.guess.fit_forces},
-                          {"lmtr_guess_force_ridge", o.guess.force_ridge}};
+                          {"lmtr_guess_force_ridge", o.guess.force_ridge},
+                          {"lmtr_guess_snap_bound_fraction", o.guess.snap_bound_fraction}};
     // Paired per-run ratio of iterations to acceptable infeasibility (runs where both got there).
     std::vector<double> ratio;
     for (std::size_t i = 0; i < lm.to_acceptable.size(); ++i)

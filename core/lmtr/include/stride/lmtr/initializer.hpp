@@ -51,7 +51,15 @@ struct LmtrGuessOptions {
   bool make_base_c2 = false;
   bool fit_forces = false;
   double force_ridge = 1e-3;  // relative to the largest diagonal of J J^T
+  // > 0: a variable with two finite bounds decoded within this fraction of its range from one
+  // of them is put on it (snapToNearbyBounds). The experts' swings sit at their 0.2 s minimum;
+  // decoded at 0.20003 s, Ipopt's fraction-to-the-boundary rule cut its first step to 9 %.
+  double snap_bound_fraction = 0.0;
 };
+
+// Puts every variable with two finite bounds that lies within `fraction` of its bound range of
+// a bound onto that bound (the nearer one).
+void snapToNearbyBounds(const planner::TrajectoryProblem& problem, double fraction, std::vector<double>* guess);
 
 class LmtrInitializer final : public TrajectoryInitializer {
  public:

@@ -269,6 +269,28 @@ TEST(SolveApi, ForceVariableScalingSolvesTheSameProblemInOurUnits) {
   expectThrowsWith([&] { solve(p, guess, capped); }, "force_variable_scale");
 }
 
+// record_iterate_violation: each iterate's own violation, iteration 0 the guess's and the last the
+// converged point's; not recorded (NaN) by default.
+TEST(SolveApi, IterateViolationsAreRecordedInOurUnits) {
+  const auto tf = test::loadCase("trot_1.2s_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  const std::vector<double> guess = init::naiveGuess(p);
+  SolverOptions o;
+  o.max_iterations = tf.max_iterations;
+  const SolveResult plain = solve(p, guess, o);
+  ASSERT_FALSE(plain.stats.per_iteration.empty());
+  EXPECT_TRUE(std::isnan(plain.stats.per_iteration[0].max_violation));
+  o.record_iterate_violation = true;
+  const SolveResult r = solve(p, guess, o);
+  ASSERT_TRUE(r.stats.converged) << r.stats.status;
+  EXPECT_EQ(r.stats.iterations, plain.stats.iterations) << "recording must not change the iterates";
+  EXPECT_NEAR(r.stats.per_iteration.front().max_violation, p.maxViolation(guess.data()), 1e-12);
+  EXPECT_NEAR(r.stats.per_iteration.back().max_violation, r.stats.final_inf_pr, 1e-12);
+  int recorded = 0;
+  for (const IterationRecord& it : r.stats.per_iteration) recorded += std::isfinite(it.max_violation) ? 1 : 0;
+  EXPECT_GE(recorded, r.stats.iterations);  // every iteration outside a restoration phase
+}
+
 TEST(BadTasks, AreRejectedWithAClearMessage) {
   const PlannerModel& m = test::robotModel();
   const PlannerParams params;

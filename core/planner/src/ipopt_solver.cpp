@@ -125,6 +125,8 @@ class Tnlp final : public Ipopt::TNLP {
                              Ipopt::IpoptCalculatedQuantities*) override {
     if (options_.return_best_iterate && ip_data) recordIfBest(iter, *ip_data);
     IterationRecord rec;
+    if (options_.record_iterate_violation && ip_data && currentIterate(*ip_data))
+      rec.max_violation = problem_.maxViolation(scratch_x_.data());
     rec.iteration = iter;
     rec.cost = obj_value;
     rec.inf_pr = inf_pr;
@@ -214,11 +216,13 @@ class Tnlp final : public Ipopt::TNLP {
   // Without one the target is fixed: the iterates are only kept, and scored in the same order
   // after the solve if it did not converge (scoreKeptIterates), which picks the same iterate
   // without a constraint evaluation per iteration.
-  void recordIfBest(Index iter, const Ipopt::IpoptData& ip_data) {
+  // Ipopt's current iterate in our variables and units into scratch_x_ (false in the
+  // restoration phase, whose iterate is not a vector of our variables).
+  bool currentIterate(const Ipopt::IpoptData& ip_data) {
     const Ipopt::SmartPtr<const Ipopt::IteratesVector> curr = ip_data.curr();
-    if (!Ipopt::IsValid(curr)) return;
+    if (!Ipopt::IsValid(curr)) return false;
     const auto* dx = dynamic_cast<const Ipopt::DenseVector*>(Ipopt::GetRawPtr(curr->x()));
-    if (dx == nullptr || dx->Dim() != problem_.numVariables()) return;
+    if (dx == nullptr || dx->Dim() != problem_.numVariables()) return false;
     scratch_x_.resize(static_cast<size_t>(dx->Dim()));
     if (dx->IsHomogeneous())
       std::fill(scratch_x_.begin(), scratch_x_.end(), dx->Scalar());
@@ -226,6 +230,10 @@ class Tnlp final : public Ipopt::TNLP {
       std::copy(dx->Values(), dx->Values() + dx->Dim(), scratch_x_.begin());
     if (!x_scaling_.empty())
       for (std::size_t j = 0; j < scratch_x_.size(); ++j) scratch_x_[j] /= x_scaling_[j];
+    return true;
+  }
+  void recordIfBest(Index iter, const Ipopt::IpoptData& ip_data) {
+    if (!currentIterate(ip_data)) return;
     if (!provider_) {
       kept_x_.insert(kept_x_.end(), scratch_x_.begin(), scratch_x_.end());
       kept_iteration_.push_back(iter);

@@ -103,9 +103,16 @@ int iterationsTo(const planner::SolverStats& s, double threshold) {
   return -1;
 }
 
+// Iterations until the iterate's own max constraint violation first falls to the threshold.
+int iterationsToViolation(const planner::SolverStats& s, double threshold) {
+  for (const auto& r : s.per_iteration)
+    if (r.max_violation <= threshold) return r.iteration;
+  return -1;
+}
+
 struct Curves {
-  std::vector<std::vector<double>> cost, inf_pr;  // per run, per iteration
-  std::vector<int> to_acceptable, iterations;
+  std::vector<std::vector<double>> cost, inf_pr, violation;  // per run, per iteration
+  std::vector<int> to_acceptable, iterations, to_acceptable_violation;
   std::vector<double> cost_at_acceptable;  // the cost of the first acceptable iterate (NaN: never)
   int converged = 0;
   std::vector<double> solve_ms;
@@ -122,6 +129,12 @@ struct Curves {
     }
     cost.push_back(c);
     inf_pr.push_back(p);
+    std::vector<double> v;
+    // Not recorded (restoration phase): counted as not acceptable, +inf keeps the medians ordered.
+    for (const auto& it : r.stats.per_iteration)
+      v.push_back(std::isnan(it.max_violation) ? std::numeric_limits<double>::infinity() : it.max_violation);
+    violation.push_back(v);
+    to_acceptable_violation.push_back(iterationsToViolation(r.stats, threshold));
     to_acceptable.push_back(iterationsTo(r.stats, threshold));
     iterations.push_back(r.stats.iterations);
     converged += r.stats.converged ? 1 : 0;
@@ -199,7 +212,23 @@ struct Curves {
                                {"settled_mean", settled.empty() ? -1.0 : std::accumulate(settled.begin(), settled.end(), 0.0) / static_cast<double>(settled.size())},
                                {"settled_median", percentile(settled, 0.5)}, {"never_settled", unsettled}};
     }
+    // The same first crossing measured on the iterate's own violation (TrajectoryProblem::
+    // maxViolation) instead of Ipopt's inf_pr.
+    std::vector<double> v_censored, v_reached;
+    int v_never = 0;
+    for (int t : to_acceptable_violation) {
+      v_censored.push_back(t >= 0 ? t : length);
+      if (t >= 0) v_reached.push_back(t);
+      else ++v_never;
+    }
+    const json by_violation{
+        {"censored_mean", v_censored.empty() ? -1.0 : std::accumulate(v_censored.begin(), v_censored.end(), 0.0) / static_cast<double>(v_censored.size())},
+        {"median", percentile(v_reached, 0.5)},
+        {"never", v_never},
+        {"iterations", to_acceptable_violation},
+        {"median_curve", median(violation, length)}};
     return json{{"iterations_to_inf_pr", by_threshold},{"runs", cost.size()},
+                {"iterations_to_acceptable_violation", by_violation},
                 {"converged", converged},
                 {"mean_cost", mean(cost, length)},
                 {"mean_inf_pr", mean_inf},
@@ -357,6 +386,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
     so.ipopt_options = o.ipopt_options;
     so.exact_hessian = o.exact_hessian;
     so.force_variable_scale = o.force_scale;
+    so.record_iterate_violation = true;
     if (o.warm_start_mu > 0.0) {
       so.warm_start = true;
       so.warm_start_mu = o.warm_start_mu;
@@ -583,6 +613,15 @@ int runLmtrBench(const std::vector<std::string>& args) {
     fig7["at_most_half"] = fig7["iterations_ratio_of_censored_means"].get<double>() >= 0.0 &&
                            fig7["iterations_ratio_of_censored_means"].get<double>() <= 0.5;
     fig7["at_most_half_by"] = "iterations_ratio_of_censored_means <= 0.5";
+    {
+      const double vl = fig7["lmtr"]["iterations_to_acceptable_violation"]["censored_mean"];
+      const double vh = fig7["heuristic"]["iterations_to_acceptable_violation"]["censored_mean"];
+      fig7["violation_ratio_of_censored_means"] = vh > 0 ? vl / vh : -1.0;
+      fig7["violation_measured"] =
+          "iterations_to_acceptable_violation: the first iteration whose iterate's own max constraint violation "
+          "(TrajectoryProblem::maxViolation, the planner's units: the plan an MPC would take) is <= "
+          "acceptable_inf_pr; Ipopt's inf_pr also counts the gap between an inequality row and its slack.";
+    }
 
     json all{{"cases", json::array({decoder, fig7})}};
     if (o.json_only) {

@@ -63,6 +63,7 @@
 #include <stride/planner/problem.hpp>
 #include <stride/planner/solution.hpp>
 
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -84,6 +85,9 @@ struct SolverOptions {
   // scaled as Ipopt's gradient-based method would, in those units). 0: Ipopt's gradient-based
   // scaling of rows and objective, variables unscaled.
   double force_variable_scale = 0.0;
+  // Evaluate each iterate's max constraint violation into IterationRecord::max_violation (one
+  // constraint evaluation per iteration).
+  bool record_iterate_violation = false;
   int limited_memory_max_history = 6; // used when exact_hessian is false
   int print_level = 0;
   // "ldl": the planner's own sparse LDL^T (kkt_ldl.hpp) through Ipopt's MA27 interface; "mumps":
@@ -136,6 +140,11 @@ struct IterationRecord {
   int iteration = 0;
   double cost = 0.0;
   double inf_pr = 0.0;   // Ipopt's primal infeasibility (of its scaled problem)
+  // With SolverOptions::record_iterate_violation: the iterate's own max constraint violation
+  // (TrajectoryProblem::maxViolation, our units). Ipopt's inf_pr also counts the gap between an
+  // inequality row and its slack, which says nothing of the plan once the row is within its
+  // bounds. NaN when not recorded (and in the restoration phase).
+  double max_violation = std::numeric_limits<double>::quiet_NaN();
   double inf_du = 0.0;
   double mu = 0.0;
   double wall_ms = 0.0;  // since the solve started

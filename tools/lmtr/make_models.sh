@@ -21,6 +21,11 @@ $train --dataset "$work/terrain_s1" --out "$root/models/lmtr_terrain_v1.lmtr" \
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 30 --cycles 3 --max-iter 60 \
   --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 \
   --out-json "$root/models/lmtr_flat_v1.fig7.json" --png "$root/models/lmtr_flat_v1.fig7.png"
+# The same with Ipopt's Hessian regularization decaying slowly for both guesses and LMTR's
+# nearly active bounds snapped (session 11, models/README.md).
+"$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 30 --cycles 3 --max-iter 60 \
+  --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --snap-bounds 0.02 --ipopt perturb_dec_fact=0.9 \
+  --out-json "$root/models/lmtr_flat_v1.fig7_pdf0.9.json" --png "$root/models/lmtr_flat_v1.fig7_pdf0.9.png"
 
 # Faster expert data for the MPC (0.2 s replanning, 0.25-0.85 m/s; generation resumes when re-run):
 #   "$gen" --kind flat --out "$work/flat_v3" --tasks 600 --of 12 --jobs 2 --seed 11 --segments 10 \

@@ -180,7 +180,7 @@ class Tnlp final : public Ipopt::TNLP {
     x_scaling_.assign(static_cast<std::size_t>(n), 1.0);
     for (const FootLayout& f : problem_.layout()->feet)
       for (int j = f.offset + foot_var::kForces; j < f.offset + f.size; ++j)
-        x_scaling_[static_cast<std::size_t>(j)] = options_.force_variable_scale;
+        x_scaling_[static_cast<std::size_t>(j)] = options_.force_variable_scale > 0.0 ? options_.force_variable_scale : 1.0;
     std::copy(x_scaling_.begin(), x_scaling_.end(), x_scaling);
     use_x_scaling = true;
     constexpr double kMaxGradient = 100.0;  // Ipopt's nlp_scaling_max_gradient default

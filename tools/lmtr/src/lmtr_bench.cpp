@@ -28,11 +28,11 @@ struct BenchOptions {
   lmtr::TaskKind kind = lmtr::TaskKind::kFlat;
   int tasks = 8;
   int first_task = 0;
-  // Diagnosis, not LMTR: z is the expert pair's z whose decoded tau is nearest to the expert's own
-  // tau of the cycle (the best any look-up over the pairs could choose), an upper bound for z selection.
   // Diagnosis: both guesses start from the converged solution's duals of the cycle's problem
   // (solved long from the LMTR guess), to see what dual information alone could buy.
   bool oracle_duals = false;
+  // Diagnosis, not LMTR: z is the expert pair's z whose decoded tau is nearest to the expert's own
+  // tau of the cycle (the best any look-up over the pairs could choose), an upper bound for z selection.
   bool oracle_z = false;  // tasks first_task .. first_task + tasks - 1 of the seed (to look at a few)
   int cycles = 3;
   int max_iterations = 40;

@@ -43,9 +43,9 @@ class HeuristicInitializer final : public TrajectoryInitializer {
 };
 
 // Post-processing of a decoded guess (see guess()). Off by default (the MPC adapter does its own
-// fits). Measured on held-out flat tasks (stride_lmtr_bench, exact Hessian and a warm start, 90
-// cycles): with both on and force_ridge 1, LMTR reaches inf_pr 1e-3 in 0.54x the heuristic's
-// iterations (raw decode: 0.75x on 30 cycles). Under Ipopt's cold quasi-Newton settings they did
+// fits). Measured on held-out flat tasks (stride_lmtr_bench, exact Hessian and a warm start):
+// with both on and force_ridge 1, LMTR reaches inf_pr 1e-3 in 0.54x the heuristic's iterations
+// on 90 cycles, 0.595x on 360 (raw decode: 0.75x on 30 cycles; models/README.md). Under Ipopt's cold quasi-Newton settings they did
 // not help (41 vs 49 iterations): there the first steps move any guess away.
 struct LmtrGuessOptions {
   bool make_base_c2 = false;

@@ -123,10 +123,12 @@ class Tnlp final : public Ipopt::TNLP {
   bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number inf_pr, Number inf_du,
                              Number mu, Number, Number, Number, Number, Index, const Ipopt::IpoptData* ip_data,
                              Ipopt::IpoptCalculatedQuantities*) override {
-    if (options_.return_best_iterate && ip_data) recordIfBest(iter, *ip_data);
+    // One copy of the iterate for both uses.
+    const bool have_x =
+        ip_data && (options_.return_best_iterate || options_.record_iterate_violation) && currentIterate(*ip_data);
+    if (have_x && options_.return_best_iterate) recordIfBest(iter);
     IterationRecord rec;
-    if (options_.record_iterate_violation && ip_data && currentIterate(*ip_data))
-      rec.max_violation = problem_.maxViolation(scratch_x_.data());
+    if (have_x && options_.record_iterate_violation) rec.max_violation = problem_.maxViolation(scratch_x_.data());
     rec.iteration = iter;
     rec.cost = obj_value;
     rec.inf_pr = inf_pr;
@@ -209,15 +211,9 @@ class Tnlp final : public Ipopt::TNLP {
   int best_iteration = -1;
 
  private:
-  // Outside the restoration phase Ipopt's iterate is a dense vector of our variables (no fixed
-  // variables are removed here, the gradient-based scaling leaves x unscaled).
-  // With a provider the target may change between iterations, so each iterate is scored when
-  // it comes (against the target of its time; the best so far again when the target moves).
-  // Without one the target is fixed: the iterates are only kept, and scored in the same order
-  // after the solve if it did not converge (scoreKeptIterates), which picks the same iterate
-  // without a constraint evaluation per iteration.
-  // Ipopt's current iterate in our variables and units into scratch_x_ (false in the
-  // restoration phase, whose iterate is not a vector of our variables).
+  // Ipopt's current iterate in our variables and units into scratch_x_. Outside the restoration
+  // phase it is a dense vector of our variables (no fixed variables are removed here), scaled
+  // only with force_variable_scale; false in the restoration phase, whose iterate is not.
   bool currentIterate(const Ipopt::IpoptData& ip_data) {
     const Ipopt::SmartPtr<const Ipopt::IteratesVector> curr = ip_data.curr();
     if (!Ipopt::IsValid(curr)) return false;
@@ -232,8 +228,13 @@ class Tnlp final : public Ipopt::TNLP {
       for (std::size_t j = 0; j < scratch_x_.size(); ++j) scratch_x_[j] /= x_scaling_[j];
     return true;
   }
-  void recordIfBest(Index iter, const Ipopt::IpoptData& ip_data) {
-    if (!currentIterate(ip_data)) return;
+  // With a provider the target may change between iterations, so each iterate is scored when
+  // it comes (against the target of its time; the best so far again when the target moves).
+  // Without one the target is fixed: the iterates are only kept, and scored in the same order
+  // after the solve if it did not converge (scoreKeptIterates), which picks the same iterate
+  // without a constraint evaluation per iteration.
+  // The iterate is in scratch_x_ (currentIterate).
+  void recordIfBest(Index iter) {
     if (!provider_) {
       kept_x_.insert(kept_x_.end(), scratch_x_.begin(), scratch_x_.end());
       kept_iteration_.push_back(iter);

@@ -63,3 +63,55 @@ TEST(LmtrBench, ATrainingSeedIsRefused) {
   EXPECT_EQ(c.code, 1);
   EXPECT_TRUE(c.out.empty()) << "nothing is measured: " << c.out;
 }
+
+// --candidates K: of the K nearest pairs' z the one whose post-processed guess violates least is
+// kept, so the refined guess starts no less feasible than with the nearest pair's z alone.
+TEST(LmtrBench, CandidateSelectionKeepsTheLeastViolatingDecode) {
+  const std::vector<std::string> base{"--model", kModel, "--tasks", "1", "--cycles", "1", "--max-iter", "2", "--decoder-runs",
+                                      "5", "--exact-hessian", "--warm-start-mu", "1e-4", "--c2", "--force-fit", "--json"};
+  std::vector<std::string> with = base;
+  with.insert(with.end(), {"--candidates", "6", "--select", "max"});
+  const Captured one = runBench(base), six = runBench(with);
+  ASSERT_EQ(one.code, 0) << one.out;
+  ASSERT_EQ(six.code, 0) << six.out;
+  const nlohmann::json a = nlohmann::json::parse(one.out)["cases"][1], b = nlohmann::json::parse(six.out)["cases"][1];
+  EXPECT_EQ(a["solver"]["lmtr_candidates"], 1);
+  EXPECT_EQ(b["solver"]["lmtr_candidates"], 6);
+  EXPECT_EQ(a["lmtr_candidate_not_nearest"], 0);
+  const int other = b["lmtr_candidate_not_nearest"];
+  EXPECT_TRUE(other == 0 || other == 1) << other;
+  // Iteration 0's own violation is the guess's (Ipopt only pushes it 1e-6 into its bounds).
+  const double v1 = a["lmtr"]["iterations_to_acceptable_violation"]["median_curve"][0];
+  const double v6 = b["lmtr"]["iterations_to_acceptable_violation"]["median_curve"][0];
+  EXPECT_LE(v6, v1 + 1e-6) << "the nearest pair's z is one of the six candidates";
+  if (other == 0) {
+    EXPECT_NEAR(v6, v1, 1e-9) << "the same z gives the same guess";
+  } else {
+    EXPECT_LT(v6, v1);
+  }
+}
+
+TEST(LmtrBench, BadCandidateOptionsAreRefused) {
+  EXPECT_EQ(runBench({"--model", kModel, "--candidates", "0", "--json"}).code, 2);
+  EXPECT_EQ(runBench({"--model", kModel, "--select", "mean", "--json"}).code, 2);
+  EXPECT_EQ(runBench({"--model", kModel, "--candidates", "4", "--oracle-z", "--json"}).code, 2);
+  EXPECT_EQ(runBench({"--model", kModel, "--cost-hessian", "--json"}).code, 2);
+}
+
+// at_most_half is decided on the unscaled violation; the JSON gives a task-resampled interval of
+// that ratio (with two tasks it spans the two tasks' own ratios, so it holds the pooled one).
+TEST(LmtrBench, RatioIntervalResamplesTasks) {
+  const Captured c = runBench({"--model", kModel, "--tasks", "2", "--cycles", "1", "--max-iter", "4", "--decoder-runs",
+                               "5", "--exact-hessian", "--warm-start-mu", "1e-4", "--c2", "--force-fit", "--json"});
+  ASSERT_EQ(c.code, 0) << c.out;
+  const nlohmann::json fig7 = nlohmann::json::parse(c.out)["cases"][1];
+  ASSERT_EQ(fig7["runs"], 2);
+  const double ratio = fig7["violation_ratio_of_censored_means"];
+  const double lo = fig7["ratio_interval_95"]["unscaled_violation"][0], hi = fig7["ratio_interval_95"]["unscaled_violation"][1];
+  EXPECT_GE(lo, 0.0);
+  EXPECT_LE(lo, ratio + 1e-12);
+  EXPECT_GE(hi, ratio - 1e-12);
+  EXPECT_EQ(fig7["at_most_half"].get<bool>(), ratio <= 0.5);
+  EXPECT_NE(fig7["at_most_half_by"].get<std::string>().find("violation_ratio_of_censored_means"), std::string::npos);
+  ASSERT_EQ(fig7["lmtr"]["iterations_to_acceptable_violation"]["mean_curve"].size(), 5u);
+}

@@ -10,8 +10,13 @@
 #include <dlfcn.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <functional>
 #include <iostream>
+#include <map>
+#include <regex>
+#include <string>
 
 using namespace stride;
 using namespace stride::planner;
@@ -289,6 +294,40 @@ TEST(SolveApi, IterateViolationsAreRecordedInOurUnits) {
   int recorded = 0;
   for (const IterationRecord& it : r.stats.per_iteration) recorded += std::isfinite(it.max_violation) ? 1 : 0;
   EXPECT_GE(recorded, r.stats.iterations);  // every iteration outside a restoration phase
+}
+
+// The recorded violation is the inf_pr column Ipopt prints (to its 3 printed digits), while the
+// intermediate callback's inf_pr is that of Ipopt's scaled internal problem, another number.
+TEST(SolveApi, RecordedViolationIsTheInfPrIpoptPrints) {
+  const auto tf = test::loadCase("trot_1.2s_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  SolverOptions o;
+  o.max_iterations = tf.max_iterations;
+  o.exact_hessian = true;
+  o.record_iterate_violation = true;
+  const std::string log = ::testing::TempDir() + "stride_ipopt_iterations.txt";
+  o.ipopt_options = {{"output_file", log}, {"file_print_level", "5"}};
+  const SolveResult r = solve(p, init::naiveGuess(p), o);
+  std::ifstream in(log);
+  ASSERT_TRUE(in.good()) << "Ipopt wrote no " << log;
+  std::map<int, double> printed;  // iteration -> printed inf_pr (outside restoration)
+  const std::regex row(R"(^\s*(\d+)\s+\S+\s+(\S+)\s+\S+\s+\S+)");
+  for (std::string line; std::getline(in, line);) {
+    std::smatch m;
+    if (std::regex_search(line, m, row)) printed[std::stoi(m[1])] = std::stod(m[2]);
+  }
+  std::remove(log.c_str());
+  int compared = 0, callback_differs = 0;
+  for (const IterationRecord& it : r.stats.per_iteration) {
+    const auto found = printed.find(it.iteration);
+    if (found == printed.end() || std::isnan(it.max_violation)) continue;
+    ++compared;
+    EXPECT_NEAR(found->second, it.max_violation, 5e-3 * it.max_violation + 1e-300)
+        << "iteration " << it.iteration << ": Ipopt printed " << found->second;
+    if (std::abs(it.inf_pr - it.max_violation) > 0.05 * it.max_violation) ++callback_differs;
+  }
+  EXPECT_GE(compared, r.stats.iterations) << "every iteration's printed row was read";
+  EXPECT_GT(callback_differs, 0) << "the callback's scaled inf_pr was the printed one at every iteration";
 }
 
 TEST(BadTasks, AreRejectedWithAClearMessage) {

@@ -20,16 +20,23 @@ def main():
         c = fig7[key]
         its = range(len(c["mean_cost"]))
         ax_c.plot(its, c["mean_cost"], style, label=label)
-        ax_p.semilogy(its, c["mean_inf_pr"], style, label=label)
-        if "median_inf_pr" in c:  # older JSON files have the mean only
+        # The unscaled violation (Ipopt's printed inf_pr) where the JSON has it; older files have
+        # only the callback's scaled inf_pr.
+        v = c.get("iterations_to_acceptable_violation", {})
+        unscaled = "mean_curve" in v
+        ax_p.semilogy(its, v["mean_curve"] if unscaled else c["mean_inf_pr"], style, label=label)
+        if unscaled:
+            ax_m.semilogy(its, v["median_curve"], style, label=label)
+        elif "median_inf_pr" in c:
             ax_m.semilogy(its, c["median_inf_pr"], style, label=label)
     for ax in (ax_p, ax_m):
         ax.axhline(fig7["acceptable_inf_pr"], color="gray", linestyle=":", linewidth=1, label="acceptable")
         ax.set_xlabel("iteration")
-    ax_m.set_ylabel("median primal infeasibility")
+    which = "unscaled" if "mean_curve" in fig7["lmtr"].get("iterations_to_acceptable_violation", {}) else "Ipopt-scaled"
+    ax_m.set_ylabel(f"median primal infeasibility ({which})")
     ax_c.set_xlabel("iteration")
     ax_c.set_ylabel("mean cost")
-    ax_p.set_ylabel("mean primal infeasibility")
+    ax_p.set_ylabel(f"mean primal infeasibility ({which})")
     ax_c.set_title(f"{fig7['kind']}: {fig7['runs']} RH cycles of {fig7['tasks']} held-out tasks")
     ax_p.legend(fontsize=8)
     fig.tight_layout()

@@ -17,6 +17,7 @@
 #include <iostream>
 #include <limits>
 #include <numeric>
+#include <random>
 
 namespace stride::lmtr_tools {
 namespace {
@@ -45,6 +46,7 @@ struct BenchOptions {
   std::string out_json, png;
   std::vector<std::pair<std::string, std::string>> ipopt_options;  // applied to every solve
   bool exact_hessian = false;
+  bool cost_hessian = false;   // SolverOptions::objective_only_hessian (with --exact-hessian)
   double force_scale = 0.0;    // SolverOptions::force_variable_scale of every solve (0: off)
   double warm_start_mu = 0.0;  // > 0: SolverOptions::warm_start with this mu_init
   // Where the receding-horizon tasks come from: "expert" (default): the segments of held-out
@@ -53,6 +55,13 @@ struct BenchOptions {
   // LMTR-refined plan after one period (the paper's numerical trials, Fig. 6), which ends a
   // task's chain at the first refinement that does not converge.
   std::string chain = "expert";
+  // > 1: LMTR decodes with the z of each of the `candidates` nearest expert pairs and keeps the
+  // candidate whose post-processed guess has the smallest violation (`select`: "max" row or "l1").
+  // Measured worse than the nearest pair's z (models/README.md, session 12): a smaller starting
+  // violation does not mean fewer iterations.
+  int candidates = 1;
+  std::string select = "max";
+  bool print_curves = false;  // each run's inf_pr and own violation per iteration (stderr)
 };
 
 const char* kUsage =
@@ -60,7 +69,8 @@ const char* kUsage =
     "                         [--seed S] [--acceptable-inf-pr X] [--decoder-runs N] [--json] [--out-json F] [--png F]\n"
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
     "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose] [--oracle-z]\n"
-    "                         [--exact-hessian] [--warm-start-mu MU] [--force-scale S] [--snap-bounds F] [--chain expert|lmtr] [--oracle-duals]";
+    "                         [--exact-hessian] [--warm-start-mu MU] [--force-scale S] [--snap-bounds F] [--chain expert|lmtr] [--oracle-duals]\n"
+    "                         [--candidates K] [--select max|l1] [--cost-hessian] [--print-curves]";
 
 double threadCpuMs() {
   timespec ts{};
@@ -94,6 +104,15 @@ std::string groupViolations(const planner::TrajectoryProblem& p, const std::vect
     out += buf;
   }
   return out;
+}
+
+double sumViolation(const planner::TrajectoryProblem& p, const std::vector<double>& x) {
+  std::vector<double> g(static_cast<std::size_t>(p.numConstraints())), lo(g.size()), hi(g.size());
+  p.constraints(x.data(), g.data());
+  p.constraintBounds(lo.data(), hi.data());
+  double sum = 0.0;
+  for (std::size_t r = 0; r < g.size(); ++r) sum += std::max({0.0, lo[r] - g[r], g[r] - hi[r]});
+  return sum;
 }
 
 // Iterations until Ipopt's inf_pr first falls to the threshold (-1: never).
@@ -212,21 +231,38 @@ struct Curves {
                                {"settled_mean", settled.empty() ? -1.0 : std::accumulate(settled.begin(), settled.end(), 0.0) / static_cast<double>(settled.size())},
                                {"settled_median", percentile(settled, 0.5)}, {"never_settled", unsettled}};
     }
-    // The same first crossing measured on the iterate's own violation (TrajectoryProblem::
-    // maxViolation) instead of Ipopt's inf_pr.
-    std::vector<double> v_censored, v_reached;
+    // The same first crossing measured on the iterate's unscaled max constraint violation
+    // (TrajectoryProblem::maxViolation; it is the inf_pr column Ipopt prints) instead of the
+    // callback's scaled inf_pr.
+    std::vector<double> v_censored, v_reached, v_costs;
     int v_never = 0;
-    for (int t : to_acceptable_violation) {
+    for (std::size_t r = 0; r < to_acceptable_violation.size(); ++r) {
+      const int t = to_acceptable_violation[r];
       v_censored.push_back(t >= 0 ? t : length);
-      if (t >= 0) v_reached.push_back(t);
-      else ++v_never;
+      if (t >= 0) {
+        v_reached.push_back(t);
+        v_costs.push_back(cost[r][static_cast<std::size_t>(std::min<int>(t, static_cast<int>(cost[r].size()) - 1))]);
+      } else {
+        ++v_never;
+      }
     }
+    // Restoration-phase iterations have no recorded violation (+inf): the mean curve carries the
+    // last recorded value forward over them.
+    std::vector<std::vector<double>> carried = violation;
+    for (auto& run : carried)
+      for (std::size_t i = 0; i < run.size(); ++i)
+        if (!std::isfinite(run[i])) run[i] = i > 0 ? run[i - 1] : std::numeric_limits<double>::quiet_NaN();
+    const std::vector<double> v_mean = mean(carried, length), v_median = median(violation, length);
     const json by_violation{
         {"censored_mean", v_censored.empty() ? -1.0 : std::accumulate(v_censored.begin(), v_censored.end(), 0.0) / static_cast<double>(v_censored.size())},
         {"median", percentile(v_reached, 0.5)},
         {"never", v_never},
         {"iterations", to_acceptable_violation},
-        {"median_curve", median(violation, length)}};
+        {"cost_at_acceptable_median", percentile(v_costs, 0.5)},
+        {"mean_curve", v_mean},
+        {"median_curve", v_median},
+        {"mean_curve_reaches_acceptable_at", crossing(v_mean, threshold)},
+        {"median_curve_reaches_acceptable_at", crossing(v_median, threshold)}};
     return json{{"iterations_to_inf_pr", by_threshold},{"runs", cost.size()},
                 {"iterations_to_acceptable_violation", by_violation},
                 {"converged", converged},
@@ -248,6 +284,36 @@ struct Curves {
   }
 };
 
+// 95 % interval of the ratio of LMTR's to the heuristic's censored mean iterations, resampling
+// whole tasks (their cycles share a chain) with replacement; a fixed seed keeps the JSON
+// reproducible. {-1, -1} with fewer than two tasks.
+std::pair<double, double> ratioInterval(const std::vector<int>& run_task, const std::vector<int>& lmtr,
+                                        const std::vector<int>& heuristic, int censor) {
+  std::vector<int> tasks(run_task);
+  std::sort(tasks.begin(), tasks.end());
+  tasks.erase(std::unique(tasks.begin(), tasks.end()), tasks.end());
+  if (tasks.size() < 2) return {-1.0, -1.0};
+  std::vector<double> sum_l(tasks.size(), 0.0), sum_h(tasks.size(), 0.0);
+  for (std::size_t r = 0; r < run_task.size(); ++r) {
+    const auto k = static_cast<std::size_t>(std::lower_bound(tasks.begin(), tasks.end(), run_task[r]) - tasks.begin());
+    sum_l[k] += lmtr[r] >= 0 ? lmtr[r] : censor;
+    sum_h[k] += heuristic[r] >= 0 ? heuristic[r] : censor;
+  }
+  std::mt19937 rng(12345);
+  std::uniform_int_distribution<std::size_t> pick(0, tasks.size() - 1);
+  std::vector<double> ratios;
+  for (int b = 0; b < 2000; ++b) {
+    double l = 0.0, h = 0.0;
+    for (std::size_t i = 0; i < tasks.size(); ++i) {
+      const std::size_t k = pick(rng);
+      l += sum_l[k];
+      h += sum_h[k];
+    }
+    if (h > 0.0) ratios.push_back(l / h);
+  }
+  return {percentile(ratios, 0.025), percentile(ratios, 0.975)};
+}
+
 BenchOptions parse(const std::vector<std::string>& args) {
   BenchOptions o;
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -262,6 +328,14 @@ BenchOptions parse(const std::vector<std::string>& args) {
     }
     if (a == "--oracle-duals") {
       o.oracle_duals = true;
+      continue;
+    }
+    if (a == "--cost-hessian") {
+      o.cost_hessian = true;
+      continue;
+    }
+    if (a == "--print-curves") {
+      o.print_curves = true;
       continue;
     }
     if (a == "--oracle-z") {
@@ -300,6 +374,11 @@ BenchOptions parse(const std::vector<std::string>& args) {
     }
     else if (a == "--force-ridge") o.guess.force_ridge = std::stod(v);
     else if (a == "--snap-bounds") o.guess.snap_bound_fraction = std::stod(v);
+    else if (a == "--candidates") o.candidates = std::stoi(v);
+    else if (a == "--select") {
+      if (v != "max" && v != "l1") throw std::invalid_argument("--select must be 'max' or 'l1'");
+      o.select = v;
+    }
     else if (a == "--png") o.png = v;
     else if (a == "--ipopt") {
       const auto eq = v.find('=');
@@ -313,6 +392,9 @@ BenchOptions parse(const std::vector<std::string>& args) {
     throw std::invalid_argument("--snap-bounds must be in [0, 0.5)");
   if (!(o.force_scale >= 0.0) || !std::isfinite(o.force_scale)) throw std::invalid_argument("--force-scale must be >= 0 (0: off)");
   if (o.first_task < 0) throw std::invalid_argument("--first-task must be >= 0");
+  if (o.candidates < 1) throw std::invalid_argument("--candidates must be >= 1");
+  if (o.candidates > 1 && o.oracle_z) throw std::invalid_argument("--candidates and --oracle-z choose z differently: give one");
+  if (o.cost_hessian && !o.exact_hessian) throw std::invalid_argument("--cost-hessian needs --exact-hessian");
   if (o.tasks < 1 || o.cycles < 1 || o.max_iterations < 1 || o.decoder_runs < 1)
     throw std::invalid_argument("--tasks, --cycles, --max-iter and --decoder-runs must be >= 1");
   return o;
@@ -385,6 +467,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
     so.max_iterations = o.max_iterations;
     so.ipopt_options = o.ipopt_options;
     so.exact_hessian = o.exact_hessian;
+    so.objective_only_hessian = o.cost_hessian;
     so.force_variable_scale = o.force_scale;
     so.record_iterate_violation = true;
     if (o.warm_start_mu > 0.0) {
@@ -393,10 +476,12 @@ int runLmtrBench(const std::vector<std::string>& args) {
     }
     Curves lm, heur, naive;
     int cycles_run = 0, prepare_failures = 0;
+    std::vector<int> run_task;  // the task of each run (cycles of one task are not independent)
     std::vector<double> init_ms;
     int expert_segments = 0, expert_tasks_short = 0;
     std::unique_ptr<lmtr::LmtrDecoder> oracle_decoder;
     std::vector<double> oracle_distance, lookup_distance;
+    std::vector<int> candidate_not_nearest;  // per cycle: 1 when another pair's z than the nearest won
     for (int t = o.first_task; t < o.first_task + o.tasks; ++t) {
       const ShTask sh = sampleShTask(eo, t);
       std::vector<ExpertSegment> experts;
@@ -442,6 +527,31 @@ int runLmtrBench(const std::vector<std::string>& args) {
               std::fprintf(stderr, "task %d cycle %d: decoded tau vs expert's (normalized): looked-up z %.2f, best pair's z %.2f\n",
                            t, k, looked_up, best_d);
             if (o.oracle_z) task = lmtr_init->prepareWithZ({seg.task, seg.gamma, seg.features}, m.pairs_z.row(best).transpose());
+          }
+          if (o.candidates > 1) {
+            const lmtr::LmtrModel& m = lmtr_init->model();
+            const Eigen::VectorXd x = lmtr_init->x();
+            const Eigen::VectorXd scale = m.lookup_weights.cwiseSqrt().cwiseQuotient(m.x_std);
+            std::vector<std::pair<double, int>> d;
+            for (int p = 0; p < m.numPairs(); ++p)
+              d.push_back({(m.pairs_x.row(p).transpose() - x).cwiseProduct(scale).squaredNorm(), p});
+            const int kc = std::min(o.candidates, m.numPairs());
+            std::partial_sort(d.begin(), d.begin() + kc, d.end());
+            double best_v = std::numeric_limits<double>::infinity();
+            int best_p = d[0].second;
+            for (int c = 0; c < kc; ++c) {
+              const int pi = d[static_cast<std::size_t>(c)].second;
+              const planner::Task tc = lmtr_init->prepareWithZ({seg.task, seg.gamma, seg.features}, m.pairs_z.row(pi).transpose());
+              const planner::TrajectoryProblem pc(model, params, tc);
+              const auto gc = lmtr_init->guess(pc);
+              const double v = o.select == "max" ? pc.maxViolation(gc.data()) : sumViolation(pc, gc);
+              if (v < best_v) {
+                best_v = v;
+                best_p = pi;
+              }
+            }
+            candidate_not_nearest.push_back(best_p == d[0].second ? 0 : 1);
+            task = lmtr_init->prepareWithZ({seg.task, seg.gamma, seg.features}, m.pairs_z.row(best_p).transpose());
           }
           problem = std::make_unique<planner::TrajectoryProblem>(model, params, task);
           init_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
@@ -514,14 +624,29 @@ int runLmtrBench(const std::vector<std::string>& args) {
                          converged.stats.iterations, converged.stats.converged ? 1 : 0, oracle.lambda.empty() ? "missing" : "kept");
         }
         const planner::SolveResult r_lmtr = planner::solve(*problem, x_lmtr, so, nullptr, duals);
-        heur.add(planner::solve(*problem, x_heur, so, nullptr, duals), o.acceptable_inf_pr);
+        const planner::SolveResult r_heur = planner::solve(*problem, x_heur, so, nullptr, duals);
+        if (o.print_curves) {
+          for (const auto& [name, r] : {std::pair<const char*, const planner::SolveResult*>{"lmtr", &r_lmtr}, {"heuristic", &r_heur}}) {
+            std::string line;
+            for (const auto& it : r->stats.per_iteration) {
+              char buf[64];
+              std::snprintf(buf, sizeof buf, " %d:%.2g/%.2g", it.iteration, it.inf_pr, it.max_violation);
+              line += buf;
+            }
+            std::fprintf(stderr, "task %d cycle %d %s inf_pr/violation:%s\n", t, k, name, line.c_str());
+          }
+        }
+        heur.add(r_heur, o.acceptable_inf_pr);
         naive.add(planner::solve(*problem, x_naive, so, nullptr, duals), o.acceptable_inf_pr);
         lm.add(r_lmtr, o.acceptable_inf_pr);
         ++cycles_run;
+        run_task.push_back(t);
         if (!o.json_only)
-          std::fprintf(stderr, "task %d cycle %d: lmtr %d it (acceptable at %d), heuristic %d it (acceptable at %d)\n", t,
+          std::fprintf(stderr, "task %d cycle %d: lmtr %d it (acceptable at %d), heuristic %d it (acceptable at %d); "
+                       "guess violation lmtr %.3g heuristic %.3g, cost lmtr %.4g heuristic %.4g\n", t,
                        k, r_lmtr.stats.iterations, lm.to_acceptable.back(), heur.iterations.back(),
-                       heur.to_acceptable.back());
+                       heur.to_acceptable.back(), problem->maxViolation(x_lmtr.data()), problem->maxViolation(x_heur.data()),
+                       problem->cost(x_lmtr.data()), problem->cost(x_heur.data()));
         if (o.chain == "expert") continue;
         if (!r_lmtr.stats.converged) break;
         try {
@@ -554,10 +679,13 @@ int runLmtrBench(const std::vector<std::string>& args) {
         "base pose LMTR decodes (the mid-motion final state) and whose contact timing is LMTR's, refined by Ipopt "
         "with the same options from three guesses: 'lmtr' (the decoded segment), 'heuristic' (base linearly "
         "interpolated from the start to that final state, LMTR's contact timing and second-stance footholds) and "
-        "'heuristic_plain' (the same without LMTR's footholds). Per iteration: Ipopt's cost and primal "
-        "infeasibility inf_pr (mean and median over the runs; a run that stopped keeps its last value). "
-        "iterations_to_acceptable: the first iteration with inf_pr <= acceptable_inf_pr (-1: never within "
-        "max_iterations); the ratio is LMTR's over the heuristic's.";
+        "'heuristic_plain' (the same without LMTR's footholds). Per iteration: the cost, and two primal "
+        "infeasibilities (mean and median over the runs; a run that stopped keeps its last value): "
+        "iterations_to_acceptable_violation the unscaled max constraint violation (Ipopt's printed inf_pr; "
+        "at_most_half is decided by it), and inf_pr / iterations_to_acceptable the value Ipopt 3.11's "
+        "intermediate callback gets, the infeasibility of its internal scaled problem (rows scaled by "
+        "gradient-based factors, inequality rows against their slacks). First iteration <= "
+        "acceptable_inf_pr (-1: never within max_iterations); ratios are LMTR's over the heuristic's.";
     fig7["chain"] = o.chain;
     fig7["oracle_z"] = o.oracle_z;
     if (!lookup_distance.empty())
@@ -567,14 +695,17 @@ int runLmtrBench(const std::vector<std::string>& args) {
     fig7["expert_tasks_cut_short"] = expert_tasks_short;
     fig7["training_seeds"] = training_seeds;
     fig7["solver"] = json{{"max_iterations", o.max_iterations},
-                          {"hessian", o.exact_hessian ? "exact" : "limited-memory"},
+                          {"hessian", o.exact_hessian ? (o.cost_hessian ? "exact, cost only" : "exact") : "limited-memory"},
                           {"warm_start_mu", o.warm_start_mu > 0.0 ? json(o.warm_start_mu) : json(nullptr)},
                           {"force_variable_scale", o.force_scale > 0.0 ? json(o.force_scale) : json(nullptr)},
                           {"oracle_duals", o.oracle_duals},
                           {"lmtr_guess_c2", o.guess.make_base_c2},
                           {"lmtr_guess_force_fit", o.guess.fit_forces},
                           {"lmtr_guess_force_ridge", o.guess.force_ridge},
-                          {"lmtr_guess_snap_bound_fraction", o.guess.snap_bound_fraction}};
+                          {"lmtr_guess_snap_bound_fraction", o.guess.snap_bound_fraction},
+                          {"lmtr_candidates", o.candidates},
+                          {"lmtr_candidate_select", o.select}};
+    fig7["lmtr_candidate_not_nearest"] = std::accumulate(candidate_not_nearest.begin(), candidate_not_nearest.end(), 0);
     // Paired per-run ratio of iterations to acceptable infeasibility (runs where both got there).
     std::vector<double> ratio;
     for (std::size_t i = 0; i < lm.to_acceptable.size(); ++i)
@@ -610,17 +741,27 @@ int runLmtrBench(const std::vector<std::string>& args) {
     json ipopt = json::object();
     for (const auto& [name, value] : o.ipopt_options) ipopt[name] = value;
     fig7["ipopt_options"] = ipopt;
-    fig7["at_most_half"] = fig7["iterations_ratio_of_censored_means"].get<double>() >= 0.0 &&
-                           fig7["iterations_ratio_of_censored_means"].get<double>() <= 0.5;
-    fig7["at_most_half_by"] = "iterations_ratio_of_censored_means <= 0.5";
     {
       const double vl = fig7["lmtr"]["iterations_to_acceptable_violation"]["censored_mean"];
       const double vh = fig7["heuristic"]["iterations_to_acceptable_violation"]["censored_mean"];
-      fig7["violation_ratio_of_censored_means"] = vh > 0 ? vl / vh : -1.0;
+      const double ratio_unscaled = vh > 0 ? vl / vh : -1.0;
+      const double ratio_scaled = fig7["iterations_ratio_of_censored_means"];
+      fig7["violation_ratio_of_censored_means"] = ratio_unscaled;
       fig7["violation_measured"] =
-          "iterations_to_acceptable_violation: the first iteration whose iterate's own max constraint violation "
-          "(TrajectoryProblem::maxViolation, the planner's units: the plan an MPC would take) is <= "
-          "acceptable_inf_pr; Ipopt's inf_pr also counts the gap between an inequality row and its slack.";
+          "iterations_to_acceptable_violation: the first iteration whose iterate's unscaled max constraint violation "
+          "(TrajectoryProblem::maxViolation, the planner's units: the plan an MPC would take; it is the inf_pr "
+          "column Ipopt prints) is <= acceptable_inf_pr. Restoration-phase iterations count as not acceptable.";
+      // The paper's inf_pr(tau) is the trajectory's primal infeasibility: the unscaled measure.
+      fig7["at_most_half"] = ratio_unscaled >= 0.0 && ratio_unscaled <= 0.5;
+      fig7["at_most_half_by"] = "violation_ratio_of_censored_means <= 0.5 (unscaled violation, Ipopt's printed inf_pr)";
+      fig7["at_most_half_by_scaled_inf_pr"] = ratio_scaled >= 0.0 && ratio_scaled <= 0.5;
+      const auto ci = ratioInterval(run_task, lm.to_acceptable_violation, heur.to_acceptable_violation, length);
+      const auto ci_scaled = ratioInterval(run_task, lm.to_acceptable, heur.to_acceptable, length);
+      fig7["ratio_interval_95"] = json{
+          {"measured", "2.5 and 97.5 percentiles of the ratio of censored means over 2000 resamplings of the tasks "
+                       "(with replacement, all cycles of a drawn task)"},
+          {"unscaled_violation", {ci.first, ci.second}},
+          {"scaled_inf_pr", {ci_scaled.first, ci_scaled.second}}};
     }
 
     json all{{"cases", json::array({decoder, fig7})}};

@@ -139,11 +139,14 @@ class InitialStateProvider {
 struct IterationRecord {
   int iteration = 0;
   double cost = 0.0;
-  double inf_pr = 0.0;   // Ipopt's primal infeasibility (of its scaled problem)
+  // What Ipopt 3.11's intermediate callback gets: the primal infeasibility of its internal
+  // scaled problem (rows times their gradient-based factors, inequality rows against their
+  // slacks). Not the inf_pr column Ipopt prints: that is max_violation's unscaled measure.
+  double inf_pr = 0.0;
   // With SolverOptions::record_iterate_violation: the iterate's own max constraint violation
-  // (TrajectoryProblem::maxViolation, our units). Ipopt's inf_pr also counts the gap between an
-  // inequality row and its slack, which says nothing of the plan once the row is within its
-  // bounds. NaN when not recorded (and in the restoration phase).
+  // (TrajectoryProblem::maxViolation, our units), the same as Ipopt's printed inf_pr (measured:
+  // within its 3-digit print over 300 iterations of 6 solves; the callback's value differed by up
+  // to 5 decades). NaN when not recorded (and in the restoration phase).
   double max_violation = std::numeric_limits<double>::quiet_NaN();
   double inf_du = 0.0;
   double mu = 0.0;

@@ -115,3 +115,34 @@ TEST(LmtrBench, RatioIntervalResamplesTasks) {
   EXPECT_NE(fig7["at_most_half_by"].get<std::string>().find("violation_ratio_of_censored_means"), std::string::npos);
   ASSERT_EQ(fig7["lmtr"]["iterations_to_acceptable_violation"]["mean_curve"].size(), 5u);
 }
+
+// --fresh-kkt-analysis: a cycle's counts depend on its task only, not on the solves that ran
+// before it in the process. (Without it, task 101's third cycle of seed 1000 needs 3 iterations
+// alone and never gets there after task 100: the KKT solver's process-wide order cache.)
+TEST(LmtrBench, FreshKktAnalysisMakesACycleIndependentOfEarlierSolves) {
+  const std::vector<std::string> common{"--model", kModel, "--cycles", "3", "--max-iter", "60", "--decoder-runs", "5",
+                                        "--exact-hessian", "--warm-start-mu", "1e-4", "--c2", "--force-fit",
+                                        "--force-ridge", "1", "--fresh-kkt-analysis", "--json"};
+  std::vector<std::string> after = common, alone = common;
+  after.insert(after.end(), {"--first-task", "100", "--tasks", "2"});
+  alone.insert(alone.end(), {"--first-task", "101", "--tasks", "1"});
+  const Captured a = runBench(after), b = runBench(alone);
+  ASSERT_EQ(a.code, 0) << a.out;
+  ASSERT_EQ(b.code, 0) << b.out;
+  const nlohmann::json fa = nlohmann::json::parse(a.out)["cases"][1], fb = nlohmann::json::parse(b.out)["cases"][1];
+  EXPECT_TRUE(fb["solver"]["fresh_kkt_analysis"].get<bool>());
+  const int runs_b = fb["runs"];
+  ASSERT_GT(runs_b, 0);
+  ASSERT_GT(fa["runs"].get<int>(), runs_b);
+  const int offset = fa["runs"].get<int>() - runs_b;  // task 100's cycles come first
+  for (const char* guess : {"lmtr", "heuristic"}) {
+    const auto& va = fa[guess]["iterations_to_acceptable_violation"]["iterations"];
+    const auto& vb = fb[guess]["iterations_to_acceptable_violation"]["iterations"];
+    const auto& sa = fa[guess]["iterations_to_acceptable"];
+    const auto& sb = fb[guess]["iterations_to_acceptable"];
+    for (int k = 0; k < runs_b; ++k) {
+      EXPECT_EQ(va[offset + k], vb[k]) << guess << " cycle " << k << " (unscaled)";
+      EXPECT_EQ(sa[offset + k], sb[k]) << guess << " cycle " << k << " (scaled)";
+    }
+  }
+}

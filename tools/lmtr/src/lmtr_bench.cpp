@@ -3,6 +3,7 @@
 
 #include <stride/init/naive_guess.hpp>
 #include <stride/lmtr/initializer.hpp>
+#include <stride/planner/kkt_ldl.hpp>
 #include <stride/planner/robot_model.hpp>
 #include <stride/robot/robot_description.hpp>
 
@@ -62,6 +63,12 @@ struct BenchOptions {
   int candidates = 1;
   std::string select = "max";
   bool print_curves = false;  // each run's inf_pr and own violation per iteration (stderr)
+  // The KKT solver keeps one elimination order per pattern for the whole process (kkt_ldl.hpp),
+  // made from the values of the first solve that met it, so a cycle's counts depend on the solves
+  // before it. With this, its cache is cleared before each task's expert chain and before each
+  // of a cycle's refinements: every run's order is made from its own guess, and a cycle gives the
+  // same counts alone or after others.
+  bool fresh_kkt_analysis = false;
 };
 
 const char* kUsage =
@@ -70,7 +77,7 @@ const char* kUsage =
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
     "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose] [--oracle-z]\n"
     "                         [--exact-hessian] [--warm-start-mu MU] [--force-scale S] [--snap-bounds F] [--chain expert|lmtr] [--oracle-duals]\n"
-    "                         [--candidates K] [--select max|l1] [--cost-hessian] [--print-curves]";
+    "                         [--candidates K] [--select max|l1] [--cost-hessian] [--print-curves] [--fresh-kkt-analysis]";
 
 double threadCpuMs() {
   timespec ts{};
@@ -334,6 +341,10 @@ BenchOptions parse(const std::vector<std::string>& args) {
       o.cost_hessian = true;
       continue;
     }
+    if (a == "--fresh-kkt-analysis") {
+      o.fresh_kkt_analysis = true;
+      continue;
+    }
     if (a == "--print-curves") {
       o.print_curves = true;
       continue;
@@ -488,6 +499,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
       if (o.chain == "expert") {
         ExpertOptions chain_options = eo;
         chain_options.segments = o.cycles;
+        if (o.fresh_kkt_analysis) stride_kkt_ldl_clear_cache();
         experts = solveExpert(model, params, sh, chain_options);
         expert_segments += static_cast<int>(experts.size());
         if (static_cast<int>(experts.size()) < o.cycles) ++expert_tasks_short;
@@ -623,7 +635,9 @@ int runLmtrBench(const std::vector<std::string>& args) {
             std::fprintf(stderr, "task %d cycle %d: oracle duals from a %d-iteration solve (converged %d, duals %s)\n", t, k,
                          converged.stats.iterations, converged.stats.converged ? 1 : 0, oracle.lambda.empty() ? "missing" : "kept");
         }
+        if (o.fresh_kkt_analysis) stride_kkt_ldl_clear_cache();
         const planner::SolveResult r_lmtr = planner::solve(*problem, x_lmtr, so, nullptr, duals);
+        if (o.fresh_kkt_analysis) stride_kkt_ldl_clear_cache();
         const planner::SolveResult r_heur = planner::solve(*problem, x_heur, so, nullptr, duals);
         if (o.print_curves) {
           for (const auto& [name, r] : {std::pair<const char*, const planner::SolveResult*>{"lmtr", &r_lmtr}, {"heuristic", &r_heur}}) {
@@ -637,6 +651,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
           }
         }
         heur.add(r_heur, o.acceptable_inf_pr);
+        if (o.fresh_kkt_analysis) stride_kkt_ldl_clear_cache();
         naive.add(planner::solve(*problem, x_naive, so, nullptr, duals), o.acceptable_inf_pr);
         lm.add(r_lmtr, o.acceptable_inf_pr);
         ++cycles_run;
@@ -703,6 +718,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
                           {"lmtr_guess_force_fit", o.guess.fit_forces},
                           {"lmtr_guess_force_ridge", o.guess.force_ridge},
                           {"lmtr_guess_snap_bound_fraction", o.guess.snap_bound_fraction},
+                          {"fresh_kkt_analysis", o.fresh_kkt_analysis},
                           {"lmtr_candidates", o.candidates},
                           {"lmtr_candidate_select", o.select}};
     fig7["lmtr_candidate_not_nearest"] = std::accumulate(candidate_not_nearest.begin(), candidate_not_nearest.end(), 0);

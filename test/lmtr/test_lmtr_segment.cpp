@@ -195,3 +195,25 @@ TEST(LmtrSegment, SnapToNearbyBoundsPutsNearlyActiveVariablesOnTheirBounds) {
   std::vector<double> shorter(v.begin(), v.end() - 1);
   EXPECT_THROW(lmtr::snapToNearbyBounds(problem, 0.02, &shorter), std::invalid_argument);
 }
+
+// prepareWithTau (the bench's --oracle-blend): an expert's own tau in place of the decode gives
+// that expert's goal and contact timing, and a guess that is the expert's solution again.
+TEST(LmtrSegment, PrepareWithAnExpertsTauGivesBackTheExpertsPlan) {
+  const Fixture& f = fixture();
+  ASSERT_FALSE(f.segments.empty());
+  const lmtr_tools::ExpertSegment& seg = f.segments[0];
+  auto init = lmtr::LmtrInitializer::fromFile(std::string(STRIDE_SOURCE_DIR) + "/models/lmtr_flat_v1.lmtr", lmtr::TaskKind::kFlat);
+  Eigen::VectorXd tau(lmtr::kTauDim);
+  lmtr::encodeSegment(seg.result.solution, lmtr::RelativeFrame::ofTask(seg.task), tau);
+  const planner::Task task = init->prepareWithTau({seg.task, seg.gamma, seg.features}, tau);
+  EXPECT_EQ(init->tau(), tau);
+  planner::TrajectoryProblem problem(f.model, f.params, task);
+  ASSERT_EQ(problem.numVariables(), static_cast<int>(seg.result.solution.variables().size()));
+  const std::vector<double> guess = init->guess(problem);
+  EXPECT_LT(maxAbsDiff(guess, seg.result.solution.variables()), 1e-6);
+  EXPECT_LT(problem.maxViolation(guess.data()), 1e-3) << "the expert's plan is feasible for the problem its tau implies";
+  EXPECT_THROW(init->prepareWithTau({seg.task, seg.gamma, seg.features}, Eigen::VectorXd::Zero(3)), std::invalid_argument);
+  Eigen::VectorXd bad = tau;
+  bad[5] = std::nan("");
+  EXPECT_THROW(init->prepareWithTau({seg.task, seg.gamma, seg.features}, bad), std::invalid_argument);
+}

@@ -66,6 +66,17 @@ planner::Task LmtrInitializer::prepareWithZ(const InitializerInput& input, const
   return task;
 }
 
+planner::Task LmtrInitializer::prepareWithTau(const InitializerInput& input, const Eigen::Ref<const Eigen::VectorXd>& tau) {
+  if (tau.size() != model_->tau_dim || !tau.allFinite())
+    throw std::invalid_argument("LmtrInitializer::prepareWithTau: tau of size " + std::to_string(tau.size()) +
+                                " (the model's is " + std::to_string(model_->tau_dim) + ") or with NaN/inf");
+  planner::Task task = prepare(input);
+  tau_ = tau;
+  task.goal = segmentGoal(tau_, frame_);
+  task.gait = segmentGait(tau_, input.task, input.task.gait);
+  return task;
+}
+
 void projectOntoInitialState(const planner::TrajectoryProblem& problem, std::vector<double>* guess) {
   const planner::ProblemLayout& L = *problem.layout();
   if (static_cast<int>(guess->size()) != L.num_variables)

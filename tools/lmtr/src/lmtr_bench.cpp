@@ -36,6 +36,10 @@ struct BenchOptions {
   // Diagnosis, not LMTR: z is the expert pair's z whose decoded tau is nearest to the expert's own
   // tau of the cycle (the best any look-up over the pairs could choose), an upper bound for z selection.
   bool oracle_z = false;  // tasks first_task .. first_task + tasks - 1 of the seed (to look at a few)
+  // Diagnosis, not LMTR (>= 0: on): the "decoded" segment is expert + A (decoded - expert), with
+  // the cycle's expert tau: A = 0 a perfect regressor, 1 LMTR itself, 0.5 a regressor with half
+  // its error. Its goal, timing and footholds make the problem, as a decode's would.
+  double oracle_blend = -1.0;
   int cycles = 3;
   int max_iterations = 40;
   std::uint64_t seed = 1000;      // held out: training data uses other seeds
@@ -77,7 +81,8 @@ const char* kUsage =
     "                         [--ipopt name=value]...  (Ipopt options for every solve of both initializers)\n"
     "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose] [--oracle-z]\n"
     "                         [--exact-hessian] [--warm-start-mu MU] [--force-scale S] [--snap-bounds F] [--chain expert|lmtr] [--oracle-duals]\n"
-    "                         [--candidates K] [--select max|l1] [--cost-hessian] [--print-curves] [--fresh-kkt-analysis]";
+    "                         [--candidates K] [--select max|l1] [--cost-hessian] [--print-curves] [--fresh-kkt-analysis]\n"
+    "                         [--oracle-blend A]";
 
 double threadCpuMs() {
   timespec ts{};
@@ -386,6 +391,10 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else if (a == "--force-ridge") o.guess.force_ridge = std::stod(v);
     else if (a == "--snap-bounds") o.guess.snap_bound_fraction = std::stod(v);
     else if (a == "--candidates") o.candidates = std::stoi(v);
+    else if (a == "--oracle-blend") {
+      o.oracle_blend = std::stod(v);
+      if (!(o.oracle_blend >= 0.0 && o.oracle_blend <= 1.0)) throw std::invalid_argument("--oracle-blend must be in [0, 1]");
+    }
     else if (a == "--select") {
       if (v != "max" && v != "l1") throw std::invalid_argument("--select must be 'max' or 'l1'");
       o.select = v;
@@ -405,6 +414,9 @@ BenchOptions parse(const std::vector<std::string>& args) {
   if (o.first_task < 0) throw std::invalid_argument("--first-task must be >= 0");
   if (o.candidates < 1) throw std::invalid_argument("--candidates must be >= 1");
   if (o.candidates > 1 && o.oracle_z) throw std::invalid_argument("--candidates and --oracle-z choose z differently: give one");
+  if (o.oracle_blend >= 0.0 && (o.oracle_z || o.candidates > 1))
+    throw std::invalid_argument("--oracle-blend replaces the decode: not with --oracle-z or --candidates");
+  if (o.oracle_blend >= 0.0 && o.chain != "expert") throw std::invalid_argument("--oracle-blend needs --chain expert (the expert's tau)");
   if (o.cost_hessian && !o.exact_hessian) throw std::invalid_argument("--cost-hessian needs --exact-hessian");
   if (o.tasks < 1 || o.cycles < 1 || o.max_iterations < 1 || o.decoder_runs < 1)
     throw std::invalid_argument("--tasks, --cycles, --max-iter and --decoder-runs must be >= 1");
@@ -565,6 +577,12 @@ int runLmtrBench(const std::vector<std::string>& args) {
             candidate_not_nearest.push_back(best_p == d[0].second ? 0 : 1);
             task = lmtr_init->prepareWithZ({seg.task, seg.gamma, seg.features}, m.pairs_z.row(best_p).transpose());
           }
+          if (o.oracle_blend >= 0.0) {
+            Eigen::VectorXd expert_tau(lmtr_init->model().tau_dim);
+            lmtr::encodeSegment(seg.result.solution, lmtr_init->frame(), expert_tau);
+            const Eigen::VectorXd blended = expert_tau + o.oracle_blend * (lmtr_init->tau() - expert_tau);
+            task = lmtr_init->prepareWithTau({seg.task, seg.gamma, seg.features}, blended);
+          }
           problem = std::make_unique<planner::TrajectoryProblem>(model, params, task);
           init_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
         } catch (const std::invalid_argument& e) {
@@ -703,6 +721,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
         "acceptable_inf_pr (-1: never within max_iterations); ratios are LMTR's over the heuristic's.";
     fig7["chain"] = o.chain;
     fig7["oracle_z"] = o.oracle_z;
+    fig7["oracle_blend"] = o.oracle_blend >= 0.0 ? json(o.oracle_blend) : json(nullptr);
     if (!lookup_distance.empty())
       fig7["tau_distance_to_expert_median"] = json{{"looked_up_z", percentile(lookup_distance, 0.5)},
                                                    {"best_pair_z", percentile(oracle_distance, 0.5)}};

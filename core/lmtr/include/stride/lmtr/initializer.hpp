@@ -81,6 +81,9 @@ class LmtrInitializer final : public TrajectoryInitializer {
   // prepare() with the given z instead of the looked-up one (diagnosis: what another latent
   // choice would give on the same task).
   planner::Task prepareWithZ(const InitializerInput& input, const Eigen::Ref<const Eigen::VectorXd>& z);
+  // prepare() with the given tau in place of the decoded one (diagnosis: a perfect regressor,
+  // e.g. the expert's own segment); z stays the looked-up one.
+  planner::Task prepareWithTau(const InitializerInput& input, const Eigen::Ref<const Eigen::VectorXd>& tau);
 
   // What the last prepare() computed.
   const Eigen::VectorXd& x() const { return x_; }

@@ -17,14 +17,14 @@ $train --dataset "$work/flat_s3" --out "$root/models/lmtr_flat_v1.lmtr" \
 $train --dataset "$work/terrain_s1" --out "$root/models/lmtr_terrain_v1.lmtr" \
   --epochs 300 --hidden 128,128 --batch 32 --lr 1e-3 --beta 0.05 --eval-every 50 --quiet
 
-# Held-out tasks (seed 1000, not used in training): 240 tasks x 3 cycles, ~15 min each.
+# Held-out tasks (seed 1000, not used in training): 240 tasks x 3 cycles, 9-13 min each.
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 240 --cycles 3 --max-iter 60 \
-  --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 \
+  --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
   --out-json "$root/models/lmtr_flat_v1.fig7.json" --png "$root/models/lmtr_flat_v1.fig7.png"
 # The same with Ipopt's Hessian regularization decaying slowly for both guesses and LMTR's
 # nearly active bounds snapped (session 11, models/README.md).
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 240 --cycles 3 --max-iter 60 \
-  --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --snap-bounds 0.02 --ipopt perturb_dec_fact=0.9 \
+  --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --snap-bounds 0.02 --ipopt perturb_dec_fact=0.9 --fresh-kkt-analysis \
   --out-json "$root/models/lmtr_flat_v1.fig7_pdf0.9.json" --png "$root/models/lmtr_flat_v1.fig7_pdf0.9.png"
 
 # Faster expert data for the MPC (0.2 s replanning, 0.25-0.85 m/s; generation resumes when re-run):

@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <limits>
 #include <numeric>
 #include <random>
@@ -330,36 +331,15 @@ BenchOptions parse(const std::vector<std::string>& args) {
   BenchOptions o;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
-    if (a == "--json") {
-      o.json_only = true;
-      continue;
-    }
-    if (a == "--exact-hessian") {
-      o.exact_hessian = true;
-      continue;
-    }
-    if (a == "--oracle-duals") {
-      o.oracle_duals = true;
-      continue;
-    }
-    if (a == "--cost-hessian") {
-      o.cost_hessian = true;
-      continue;
-    }
-    if (a == "--fresh-kkt-analysis") {
-      o.fresh_kkt_analysis = true;
-      continue;
-    }
-    if (a == "--print-curves") {
-      o.print_curves = true;
-      continue;
-    }
-    if (a == "--oracle-z") {
-      o.oracle_z = true;
-      continue;
-    }
-    if (a == "--diagnose") {
-      o.diagnose = true;
+    // Options without a value.
+    const std::pair<const char*, bool*> flags[] = {
+        {"--json", &o.json_only},           {"--exact-hessian", &o.exact_hessian},
+        {"--oracle-duals", &o.oracle_duals}, {"--cost-hessian", &o.cost_hessian},
+        {"--fresh-kkt-analysis", &o.fresh_kkt_analysis}, {"--print-curves", &o.print_curves},
+        {"--oracle-z", &o.oracle_z},         {"--diagnose", &o.diagnose}};
+    const auto flag = std::find_if(std::begin(flags), std::end(flags), [&](const auto& f) { return a == f.first; });
+    if (flag != std::end(flags)) {
+      *flag->second = true;
       continue;
     }
     if (a == "--c2" || a == "--no-c2") {
@@ -504,7 +484,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
     int expert_segments = 0, expert_tasks_short = 0;
     std::unique_ptr<lmtr::LmtrDecoder> oracle_decoder;
     std::vector<double> oracle_distance, lookup_distance;
-    std::vector<int> candidate_not_nearest;  // per cycle: 1 when another pair's z than the nearest won
+    int candidate_not_nearest = 0;  // cycles where another pair's z than the nearest won
     for (int t = o.first_task; t < o.first_task + o.tasks; ++t) {
       const ShTask sh = sampleShTask(eo, t);
       std::vector<ExpertSegment> experts;
@@ -574,7 +554,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
                 best_p = pi;
               }
             }
-            candidate_not_nearest.push_back(best_p == d[0].second ? 0 : 1);
+            if (best_p != d[0].second) ++candidate_not_nearest;
             task = lmtr_init->prepareWithZ({seg.task, seg.gamma, seg.features}, m.pairs_z.row(best_p).transpose());
           }
           if (o.oracle_blend >= 0.0) {
@@ -740,7 +720,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
                           {"fresh_kkt_analysis", o.fresh_kkt_analysis},
                           {"lmtr_candidates", o.candidates},
                           {"lmtr_candidate_select", o.select}};
-    fig7["lmtr_candidate_not_nearest"] = std::accumulate(candidate_not_nearest.begin(), candidate_not_nearest.end(), 0);
+    fig7["lmtr_candidate_not_nearest"] = candidate_not_nearest;
     // Paired per-run ratio of iterations to acceptable infeasibility (runs where both got there).
     std::vector<double> ratio;
     for (std::size_t i = 0; i < lm.to_acceptable.size(); ++i)

@@ -144,9 +144,10 @@ struct IterationRecord {
   // slacks). Not the inf_pr column Ipopt prints: that is max_violation's unscaled measure.
   double inf_pr = 0.0;
   // With SolverOptions::record_iterate_violation: the iterate's own max constraint violation
-  // (TrajectoryProblem::maxViolation, our units), the same as Ipopt's printed inf_pr (measured:
-  // within its 3-digit print over 300 iterations of 6 solves; the callback's value differed by up
-  // to 5 decades). NaN when not recorded (and in the restoration phase).
+  // (TrajectoryProblem::maxViolation, our units), the same as Ipopt's printed inf_pr to its 3
+  // printed digits (test SolveApi.RecordedViolationIsTheInfPrIpoptPrints; in a Fig. 7 case the
+  // callback's value differed by up to 5 decades). NaN when not recorded (and in the restoration
+  // phase).
   double max_violation = std::numeric_limits<double>::quiet_NaN();
   double inf_du = 0.0;
   double mu = 0.0;

@@ -99,6 +99,7 @@ TEST(LmtrBench, BadCandidateOptionsAreRefused) {
   EXPECT_EQ(runBench({"--model", kModel, "--oracle-blend", "2", "--json"}).code, 2);
   EXPECT_EQ(runBench({"--model", kModel, "--oracle-blend", "0.5", "--oracle-z", "--json"}).code, 2);
   EXPECT_EQ(runBench({"--model", kModel, "--oracle-blend", "0.5", "--chain", "lmtr", "--json"}).code, 2);
+  EXPECT_EQ(runBench({"--model", kModel, "--final-state", "all", "--json"}).code, 2);
 }
 
 // --oracle-blend 0 refines the cycle's expert segment itself: feasible from the start.
@@ -111,6 +112,19 @@ TEST(LmtrBench, OracleBlendZeroStartsFromTheExpertsPlan) {
   EXPECT_EQ(fig7["oracle_blend"], 0.0);
   EXPECT_EQ(fig7["lmtr"]["iterations_to_acceptable_violation"]["iterations"][0], 0);
   EXPECT_GT(fig7["heuristic"]["iterations_to_acceptable_violation"]["median_curve"][0].get<double>(), 1e-3);
+}
+
+// With the whole final state pinned (--final-state full) the expert's segment meets its own goal:
+// still feasible from the start.
+TEST(LmtrBench, OracleBlendZeroMeetsItsOwnPinnedFinalState) {
+  const Captured c = runBench({"--model", kModel, "--tasks", "1", "--cycles", "2", "--max-iter", "3", "--decoder-runs", "5",
+                               "--exact-hessian", "--warm-start-mu", "1e-4", "--c2", "--force-fit", "--oracle-blend", "0",
+                               "--final-state", "full", "--json"});
+  ASSERT_EQ(c.code, 0) << c.out;
+  const nlohmann::json fig7 = nlohmann::json::parse(c.out)["cases"][1];
+  EXPECT_EQ(fig7["solver"]["final_state"].get<std::string>().rfind("full", 0), 0u) << fig7["solver"]["final_state"];
+  EXPECT_EQ(fig7["lmtr"]["iterations_to_acceptable_violation"]["iterations"][0], 0);
+  EXPECT_EQ(fig7["lmtr"]["iterations_to_acceptable_violation"]["iterations"][1], 0);
 }
 
 // at_most_half is decided on the unscaled violation; the JSON gives a task-resampled interval of

@@ -83,6 +83,43 @@ TEST(LmtrSegment, TauRoundTripsThroughTheLayoutIncludingSwingStarts) {
   EXPECT_TRUE(saw_swing_start) << "a later segment should start with feet in swing";
 }
 
+TEST(LmtrSegment, FinalStateGoalIsTheSegmentsLastBaseNode) {
+  // segmentFinalState: an expert segment meets its own pinned final state, and a solve from it
+  // keeps it there.
+  const Fixture& f = fixture();
+  ASSERT_EQ(f.segments.size(), 3u) << "the expert chain did not converge";
+  for (const auto& seg : f.segments) {
+    const auto& sol = seg.result.solution;
+    const lmtr::RelativeFrame frame = lmtr::RelativeFrame::ofTask(seg.task);
+    Eigen::VectorXd tau(lmtr::kTauDim);
+    lmtr::encodeSegment(sol, frame, tau);
+    planner::Task task = seg.task;
+    task.goal = lmtr::segmentFinalState(tau, frame);
+    EXPECT_TRUE(task.goal.pin_final_state);
+    EXPECT_FALSE(task.goal.stop);
+    planner::TrajectoryProblem problem(f.model, f.params, task);
+    const auto& L = sol.layout();
+    const int last = L.num_base_nodes - 1;
+    const std::vector<double>& v = sol.variables();
+    const auto at = [&](int var) { return v[static_cast<std::size_t>(L.baseVar(last, var))]; };
+    EXPECT_NEAR(task.goal.z, at(planner::base_var::kPos + 2), 1e-12);
+    EXPECT_NEAR(task.goal.roll, at(planner::base_var::kEuler), 1e-12);
+    EXPECT_NEAR(task.goal.pitch, at(planner::base_var::kEuler + 1), 1e-12);
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_NEAR(task.goal.linear_velocity[d], at(planner::base_var::kVel + d), 1e-12);
+      EXPECT_NEAR(task.goal.euler_rate[d], at(planner::base_var::kEulerRate + d), 1e-12);
+    }
+    EXPECT_LT(problem.maxViolation(v.data()), 1e-3);
+    planner::SolverOptions so;
+    so.max_iterations = 100;
+    const auto again = planner::solve(problem, v, so);
+    const std::vector<double>& w = again.solution.variables();
+    EXPECT_NEAR(w[static_cast<std::size_t>(L.baseVar(last, planner::base_var::kVel))], task.goal.linear_velocity.x(), 1e-3);
+    EXPECT_NEAR(w[static_cast<std::size_t>(L.baseVar(last, planner::base_var::kEulerRate + 2))], task.goal.euler_rate.z(), 1e-3);
+  }
+  EXPECT_THROW(lmtr::segmentFinalState(Eigen::VectorXd::Zero(5), lmtr::RelativeFrame{}), std::invalid_argument);
+}
+
 TEST(LmtrSegment, TaskVectorIsRobotRelative) {
   const Fixture& f = fixture();
   ASSERT_GE(f.segments.size(), 2u);

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <new>
@@ -121,6 +122,50 @@ TEST(PlannerJacobian, ConstraintsMatchFiniteDifferencesBetweenNodes) {
     EXPECT_LE(c.max_rel, 1e-6) << name << ": " << c.where;
     EXPECT_LE(c.outside_pattern, 1e-7) << name;
   }
+}
+
+TEST(PlannerJacobian, PinnedFinalStateRowsMatchFiniteDifferencesAndTheNaiveGuessMeetsThem) {
+  // Goal::pin_final_state: 12 goal rows (pose, height, roll, pitch, velocity, Euler rates).
+  std::mt19937 rng(23);
+  auto tf = test::loadCase("trot_1.2s_flat");
+  Task task = tf.task;
+  task.goal.stop = false;
+  task.goal.pin_final_state = true;
+  task.goal.z = task.start.position.z() + 0.01;
+  task.goal.roll = 0.02;
+  task.goal.pitch = -0.03;
+  task.goal.linear_velocity = Vec3(0.3, -0.05, 0.02);
+  task.goal.euler_rate = Vec3(0.1, -0.2, 0.05);
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, task);
+  const auto goal = std::find_if(p.rowGroups().begin(), p.rowGroups().end(), [](const RowGroup& g) { return g.name == "goal"; });
+  ASSERT_NE(goal, p.rowGroups().end());
+  EXPECT_EQ(goal->count, 12);
+  const JacCheck c = checkJacobian(p, randomPoint(p, rng));
+  EXPECT_LE(c.max_rel, 1e-6) << c.where;
+  EXPECT_LE(c.outside_pattern, 1e-7);
+  // The naive guess's line ends in the pinned state: every goal row is met.
+  const std::vector<double> x = init::naiveGuess(p);
+  std::vector<double> g(static_cast<std::size_t>(p.numConstraints()));
+  p.constraints(x.data(), g.data());
+  for (int r = goal->begin; r < goal->begin + goal->count; ++r) EXPECT_NEAR(g[static_cast<std::size_t>(r)], 0.0, 1e-12) << "goal row " << r - goal->begin;
+  const int last = p.layout()->num_base_nodes - 1;
+  EXPECT_DOUBLE_EQ(x[static_cast<std::size_t>(p.layout()->baseVar(last, base_var::kVel))], 0.3);
+  EXPECT_DOUBLE_EQ(x[static_cast<std::size_t>(p.layout()->baseVar(last, base_var::kEulerRate + 1))], -0.2);
+  // Contradictory or non-finite final states are refused by name.
+  Task bad = task;
+  bad.goal.stop = true;
+  try {
+    TrajectoryProblem q(test::robotModel(), PlannerParams{}, bad);
+    ADD_FAILURE() << "stop with pin_final_state was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("pin_final_state"), std::string::npos) << e.what();
+  }
+  bad = task;
+  bad.goal.linear_velocity.y() = std::nan("");
+  EXPECT_THROW(TrajectoryProblem(test::robotModel(), PlannerParams{}, bad), std::invalid_argument);
+  bad = task;
+  bad.goal.z = -1.0;
+  EXPECT_THROW(TrajectoryProblem(test::robotModel(), PlannerParams{}, bad), std::invalid_argument);
 }
 
 TEST(PlannerJacobian, CostGradientMatchesFiniteDifferences) {

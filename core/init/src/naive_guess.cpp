@@ -42,13 +42,15 @@ std::vector<double> naiveGuess(const TrajectoryProblem& problem, const NaiveGues
   double z_goal = 0.0;
   for (int i = 0; i < kNumFeet; ++i) z_goal += nominalFoot(i, T).z() - m.foot_radius;
   z_goal = z_goal / kNumFeet + m.nominal_height;
+  // A pinned final state (Goal::pin_final_state) is where the line ends, at its velocity.
+  const bool pinned = task.goal.pin_final_state;
   const Vec3 e0 = task.start.euler;
-  const Vec3 e1(0.0, 0.0, yaw1);
-  const Vec3 r1(task.goal.x, task.goal.y, z_goal);
+  const Vec3 e1 = pinned ? Vec3(task.goal.roll, task.goal.pitch, yaw1) : Vec3(0.0, 0.0, yaw1);
+  const Vec3 r1(task.goal.x, task.goal.y, pinned ? task.goal.z : z_goal);
   const Vec3 v0 = task.start.linear_velocity;
   const Vec3 ed0 = euler::rateMatrix<double>(e0).lu().solve(task.start.angular_velocity);
-  const Vec3 v1 = task.goal.stop ? Vec3::Zero() : Vec3((r1 - r0) / T);
-  const Vec3 ed1 = task.goal.stop ? Vec3::Zero() : Vec3((e1 - e0) / T);
+  const Vec3 v1 = pinned ? task.goal.linear_velocity : task.goal.stop ? Vec3::Zero() : Vec3((r1 - r0) / T);
+  const Vec3 ed1 = pinned ? task.goal.euler_rate : task.goal.stop ? Vec3::Zero() : Vec3((e1 - e0) / T);
   const bool cubic = options.base_profile == NaiveGuessOptions::BaseProfile::kCubic;
   // Base acceleration of the guess at time t (for forces that match it).
   auto baseAcc = [&](double t) -> Vec3 {
@@ -70,9 +72,9 @@ std::vector<double> naiveGuess(const TrajectoryProblem& problem, const NaiveGues
     } else if (first) {
       v = v0;
       ed = ed0;
-    } else if (last && task.goal.stop) {
-      v.setZero();
-      ed.setZero();
+    } else if (last && (task.goal.stop || pinned)) {
+      v = v1;
+      ed = ed1;
     }
     for (int d = 0; d < 3; ++d) {
       x[L.baseVar(k, base_var::kPos + d)] = r[d];

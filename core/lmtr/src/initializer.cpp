@@ -39,6 +39,10 @@ void LmtrInitializer::decodeX(const Eigen::Ref<const Eigen::VectorXd>& x) {
   decoder_.decode(z_, x_, tau_);
 }
 
+planner::Goal LmtrInitializer::goalOfTau() const {
+  return guess_options_.pin_final_state ? segmentFinalState(tau_, frame_) : segmentGoal(tau_, frame_);
+}
+
 planner::Task LmtrInitializer::prepare(const InitializerInput& input) {
   if (std::abs(input.task.horizon - kSegmentHorizon) > 1e-9)
     throw std::invalid_argument("LmtrInitializer: the model decodes 1.2 s segments; the task's horizon is " +
@@ -48,7 +52,7 @@ planner::Task LmtrInitializer::prepare(const InitializerInput& input) {
   lookup_result_ = lookup_.lookup(x_, z_);
   decoder_.decode(z_, x_, tau_);
   planner::Task task = input.task;
-  task.goal = segmentGoal(tau_, frame_);
+  task.goal = goalOfTau();
   task.gait = segmentGait(tau_, input.task, input.task.gait);
   prepared_ = true;
   return task;
@@ -61,7 +65,7 @@ planner::Task LmtrInitializer::prepareWithZ(const InitializerInput& input, const
   planner::Task task = prepare(input);
   z_ = z;
   decoder_.decode(z_, x_, tau_);
-  task.goal = segmentGoal(tau_, frame_);
+  task.goal = goalOfTau();
   task.gait = segmentGait(tau_, input.task, input.task.gait);
   return task;
 }
@@ -72,7 +76,7 @@ planner::Task LmtrInitializer::prepareWithTau(const InitializerInput& input, con
                                 " (the model's is " + std::to_string(model_->tau_dim) + ") or with NaN/inf");
   planner::Task task = prepare(input);
   tau_ = tau;
-  task.goal = segmentGoal(tau_, frame_);
+  task.goal = goalOfTau();
   task.gait = segmentGait(tau_, input.task, input.task.gait);
   return task;
 }

@@ -191,6 +191,16 @@ void Task::validate(const PlannerModel& model, const PlannerParams& params) cons
   if (std::abs(start.euler[0]) > params.max_pitch_roll || std::abs(start.euler[1]) > params.max_pitch_roll)
     fail("start roll/pitch beyond max_pitch_roll");
   if (!std::isfinite(goal.x) || !std::isfinite(goal.y) || !std::isfinite(goal.yaw)) fail("goal has a non-finite value");
+  if (goal.pin_final_state) {
+    if (goal.stop) fail("goal pins a final state and asks to stop: give one (stop = false with pin_final_state)");
+    if (!std::isfinite(goal.z) || !std::isfinite(goal.roll) || !std::isfinite(goal.pitch) ||
+        !finite3(goal.linear_velocity) || !finite3(goal.euler_rate))
+      fail("goal's final state has a non-finite value");
+    if (std::abs(goal.roll) > params.max_pitch_roll || std::abs(goal.pitch) > params.max_pitch_roll)
+      fail("goal's final roll/pitch beyond max_pitch_roll");
+    const double final_ground = terrain->height(goal.x, goal.y);
+    if (!(goal.z > final_ground + model.foot_radius)) fail("goal's final base height is below the terrain");
+  }
   const double ground = terrain->height(start.position.x(), start.position.y());
   if (!(start.position.z() > ground + model.foot_radius))
     fail("start base is below the terrain");
@@ -329,6 +339,7 @@ struct TrajectoryProblem::Impl {
   std::array<double, 12> base_target{};
   std::array<Vec2, kNumFeet> foot_target;
   double goal_yaw = 0.0, task_goal_x = 0.0, task_goal_y = 0.0;
+  std::array<double, 9> final_state{};  // pinned z, roll, pitch, v, Euler rates (Goal::pin_final_state)
   Vec3 v_ref = Vec3::Zero();
   std::vector<double> z_ref;  // per base node
   std::array<Vec2, kNumFeet> p2_ref;  // nominal last footholds under the goal pose
@@ -452,6 +463,9 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
   I.goal_yaw = task.goal.yaw + 2.0 * M_PI * std::round((task.start.euler[2] - task.goal.yaw) / (2.0 * M_PI));
   I.task_goal_x = task.goal.x;
   I.task_goal_y = task.goal.y;
+  I.final_state = {task.goal.z, task.goal.roll, task.goal.pitch,
+                   task.goal.linear_velocity.x(), task.goal.linear_velocity.y(), task.goal.linear_velocity.z(),
+                   task.goal.euler_rate.x(), task.goal.euler_rate.y(), task.goal.euler_rate.z()};
   I.v_ref = Vec3((task.goal.x - task.start.position.x()) / L->horizon,
                  (task.goal.y - task.start.position.y()) / L->horizon, 0.0);
   // Reference base height: from the start height to the nominal height over the goal's footholds.
@@ -516,7 +530,7 @@ TrajectoryProblem::TrajectoryProblem(const PlannerModel& model, const PlannerPar
   };
   I.row_init_base = group("initial_base", 12);
   I.row_init_feet = group("initial_feet", 2 * kNumFeet);
-  I.num_goal = task.goal.stop ? 9 : 3;
+  I.num_goal = task.goal.pin_final_state ? 12 : (task.goal.stop ? 9 : 3);
   I.row_goal = group("goal", I.num_goal);
   I.row_acc = group("base_acceleration_continuity", 6 * (L->num_base_nodes - 2));
   I.row_dyn = group("dynamics", 6 * static_cast<int>(I.dyn.size()));
@@ -1065,6 +1079,18 @@ void TrajectoryProblem::Impl::evalAll(const double* x, double* g, JacWriter* w) 
           w->put(row_goal + 6 + d, cw, 1.0);
         }
       }
+    if (num_goal == 12) {
+      // The rest of the final state: z, roll, pitch, then linear velocity and Euler rates.
+      const int cols[9] = {Ly.baseVar(last, base_var::kPos + 2),      Ly.baseVar(last, base_var::kEuler),
+                           Ly.baseVar(last, base_var::kEuler + 1),    Ly.baseVar(last, base_var::kVel),
+                           Ly.baseVar(last, base_var::kVel + 1),      Ly.baseVar(last, base_var::kVel + 2),
+                           Ly.baseVar(last, base_var::kEulerRate),    Ly.baseVar(last, base_var::kEulerRate + 1),
+                           Ly.baseVar(last, base_var::kEulerRate + 2)};
+      for (int q = 0; q < 9; ++q) {
+        g[row_goal + 3 + q] = x[cols[q]] - final_state[q];
+        if (jac) w->put(row_goal + 3 + q, cols[q], 1.0);
+      }
+    }
   }
 
   // Base acceleration continuity at interior nodes.

@@ -83,7 +83,9 @@ const char* kUsage =
     "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose] [--oracle-z]\n"
     "                         [--exact-hessian] [--warm-start-mu MU] [--force-scale S] [--snap-bounds F] [--chain expert|lmtr] [--oracle-duals]\n"
     "                         [--candidates K] [--select max|l1] [--cost-hessian] [--print-curves] [--fresh-kkt-analysis]\n"
-    "                         [--oracle-blend A]";
+    "                         [--oracle-blend A] [--final-state pose|full]\n"
+    "  --final-state: the refined problem's goal is LMTR's decoded final pose (x, y, yaw; default) or\n"
+    "                 its whole final base state (pose, height, roll, pitch, velocity, Euler rates)";
 
 double threadCpuMs() {
   timespec ts{};
@@ -378,6 +380,10 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else if (a == "--select") {
       if (v != "max" && v != "l1") throw std::invalid_argument("--select must be 'max' or 'l1'");
       o.select = v;
+    }
+    else if (a == "--final-state") {
+      if (v != "pose" && v != "full") throw std::invalid_argument("--final-state must be 'pose' or 'full'");
+      o.guess.pin_final_state = v == "full";
     }
     else if (a == "--png") o.png = v;
     else if (a == "--ipopt") {
@@ -717,6 +723,8 @@ int runLmtrBench(const std::vector<std::string>& args) {
                           {"lmtr_guess_force_fit", o.guess.fit_forces},
                           {"lmtr_guess_force_ridge", o.guess.force_ridge},
                           {"lmtr_guess_snap_bound_fraction", o.guess.snap_bound_fraction},
+                          {"final_state", o.guess.pin_final_state ? "full: LMTR's decoded final base state (pose, height, roll, pitch, velocity, Euler rates)"
+                                                                  : "pose: LMTR's decoded final x, y, yaw"},
                           {"fresh_kkt_analysis", o.fresh_kkt_analysis},
                           {"lmtr_candidates", o.candidates},
                           {"lmtr_candidate_select", o.select}};

@@ -55,6 +55,9 @@ struct LmtrGuessOptions {
   // of them is put on it (snapToNearbyBounds). The experts' swings sit at their 0.2 s minimum;
   // decoded at 0.20003 s, Ipopt's fraction-to-the-boundary rule cut its first step to 9 %.
   double snap_bound_fraction = 0.0;
+  // prepare() gives the task the segment's whole final base state (segmentFinalState) instead of
+  // its final pose (segmentGoal).
+  bool pin_final_state = false;
 };
 
 // Puts every variable with two finite bounds that lies within `fraction` of its bound range of
@@ -103,6 +106,8 @@ class LmtrInitializer final : public TrajectoryInitializer {
   TaskKind kind_;
   LmtrDecoder decoder_;
   LatentLookup lookup_;
+  planner::Goal goalOfTau() const;
+
   Eigen::VectorXd x_, z_, tau_;
   RelativeFrame frame_;
   LatentLookup::Result lookup_result_;

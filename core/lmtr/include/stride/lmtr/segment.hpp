@@ -90,6 +90,11 @@ std::vector<double> decodeSegment(const Eigen::Ref<const Eigen::VectorXd>& tau, 
 // The segment's final base pose (world), the goal the planner's problem is given (Fig. 7:
 // LMTR supplies the mid-motion final state).
 planner::Goal segmentGoal(const Eigen::Ref<const Eigen::VectorXd>& tau, const RelativeFrame& frame);
+// The segment's whole final base state as the goal (Goal::pin_final_state: pose, height, roll,
+// pitch, velocity, Euler rates; the paper's chi_f, a receding-horizon segment bounded by dynamic
+// states). By the principle of optimality an expert's segment is optimal for exactly this problem;
+// with the pose alone its end velocity is free and the solver moves away from it.
+planner::Goal segmentFinalState(const Eigen::Ref<const Eigen::VectorXd>& tau, const RelativeFrame& frame);
 
 // Gait timing whose nominal schedule is the segment's: each foot's offset is its lift-off time,
 // the duty factor gives the mean swing duration. The planner keeps phase durations within

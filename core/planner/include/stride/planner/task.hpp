@@ -33,6 +33,13 @@ struct FootState {
 struct Goal {
   double x = 0.0, y = 0.0, yaw = 0.0;  // CoM position and heading at the end of the base horizon
   bool stop = true;                    // also require zero base velocity there
+  // The whole base state at the end instead (a receding-horizon segment bounded by dynamic states,
+  // the paper's mid-motion final state chi_f of Fig. 4b / Fig. 7): besides x, y, yaw also the
+  // CoM height, roll, pitch, the linear velocity (world) and the Euler rates. Not with stop.
+  bool pin_final_state = false;
+  double z = 0.0, roll = 0.0, pitch = 0.0;
+  Vec3 linear_velocity = Vec3::Zero();
+  Vec3 euler_rate = Vec3::Zero();  // d(roll, pitch, yaw)/dt
 };
 
 // Periodic gait of the heuristic initializer (Sec. III-B): stance + swing = (1 - c) horizon,

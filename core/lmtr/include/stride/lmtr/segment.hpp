@@ -92,8 +92,9 @@ std::vector<double> decodeSegment(const Eigen::Ref<const Eigen::VectorXd>& tau, 
 planner::Goal segmentGoal(const Eigen::Ref<const Eigen::VectorXd>& tau, const RelativeFrame& frame);
 // The segment's whole final base state as the goal (Goal::pin_final_state: pose, height, roll,
 // pitch, velocity, Euler rates; the paper's chi_f, a receding-horizon segment bounded by dynamic
-// states). By the principle of optimality an expert's segment is optimal for exactly this problem;
-// with the pose alone its end velocity is free and the solver moves away from it.
+// states). An expert's segment is optimal for exactly this problem (principle of optimality), but
+// the decoded one has fewer free coordinates to absorb its errors: Fig. 7 ratio 0.660 against
+// 0.545 with segmentGoal on 720 held-out cycles (models/README.md, session 13).
 planner::Goal segmentFinalState(const Eigen::Ref<const Eigen::VectorXd>& tau, const RelativeFrame& frame);
 
 // Gait timing whose nominal schedule is the segment's: each foot's offset is its lift-off time,

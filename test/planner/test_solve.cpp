@@ -127,6 +127,36 @@ TEST(SolveApi, InitialStateTargetRefreshedDuringTheSolveIsMet) {
   EXPECT_NEAR(s.base_linear_velocity.x(), 0.05, 1e-4);
 }
 
+// An Ipopt option Ipopt refuses is an error naming it, not a solve that quietly runs on the default
+// (gamma_phi=1 used to be dropped: the bench's counts came out identical to the default's).
+TEST(SolveApi, IpoptOptionsIpoptRefusesAreErrors) {
+  const auto tf = test::loadCase("trot_1.2s_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  const std::vector<double> guess = init::naiveGuess(p);
+  const std::vector<std::pair<std::string, std::string>> refused = {
+      {"gamma_phi", "1"},         // numeric, out of (0, 1)
+      {"gamma_phi", "small"},     // not a number
+      {"max_iter", "2.5"},        // not an integer
+      {"mu_strategy", "fastest"}, // not among its choices
+      {"no_such_option", "1"}};
+  for (const auto& [name, value] : refused) {
+    SolverOptions o;
+    o.max_iterations = 2;
+    o.ipopt_options = {{name, value}};
+    try {
+      (void)solve(p, guess, o);
+      ADD_FAILURE() << name << "=" << value << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+  // Accepted: an integer written for a numeric option, an integer, a string choice.
+  SolverOptions o;
+  o.max_iterations = 2;
+  o.ipopt_options = {{"gamma_phi", "0.01"}, {"obj_scaling_factor", "2"}, {"max_soc", "2"}, {"mu_strategy", "monotone"}};
+  EXPECT_NO_THROW((void)solve(p, guess, o));
+}
+
 TEST(SolveApi, WarmStartFromASolutionConvergesInFewIterations) {
   const auto tf = test::loadCase("trot_1.2s_flat");
   TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);

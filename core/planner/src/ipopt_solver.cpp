@@ -7,6 +7,7 @@
 #include <IpIpoptApplication.hpp>
 #include <IpDenseVector.hpp>
 #include <IpIpoptData.hpp>
+#include <IpRegOptions.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
 #include <IpUtils.hpp>
@@ -306,20 +307,24 @@ const char* statusName(Ipopt::ApplicationReturnStatus s) {
   }
 }
 
+// Sets the option by its registered type. Throws std::invalid_argument for an unknown name, a
+// value that is not of the option's type, or one Ipopt refuses (out of range, not among its
+// choices): Ipopt would otherwise go on with its default and the caller never know.
 void setOption(Ipopt::IpoptApplication& app, const std::string& name, const std::string& value) {
+  const Ipopt::SmartPtr<const Ipopt::RegisteredOption> reg = app.RegOptions()->GetOption(name);
+  if (!Ipopt::IsValid(reg)) throw std::invalid_argument("solve: Ipopt has no option named '" + name + "'");
   char* end = nullptr;
-  const long iv = std::strtol(value.c_str(), &end, 10);
-  if (end && *end == '\0' && !value.empty()) {
-    if (!app.Options()->SetIntegerValue(name, static_cast<Index>(iv)))
-      app.Options()->SetNumericValue(name, static_cast<double>(iv));
-    return;
+  bool accepted = false;
+  if (reg->Type() == Ipopt::OT_Integer) {
+    const long iv = std::strtol(value.c_str(), &end, 10);
+    accepted = !value.empty() && end && *end == '\0' && app.Options()->SetIntegerValue(name, static_cast<Index>(iv));
+  } else if (reg->Type() == Ipopt::OT_Number) {
+    const double dv = std::strtod(value.c_str(), &end);
+    accepted = !value.empty() && end && *end == '\0' && app.Options()->SetNumericValue(name, dv);
+  } else {
+    accepted = app.Options()->SetStringValue(name, value);
   }
-  const double dv = std::strtod(value.c_str(), &end);
-  if (end && *end == '\0' && !value.empty()) {
-    app.Options()->SetNumericValue(name, dv);
-    return;
-  }
-  app.Options()->SetStringValue(name, value);
+  if (!accepted) throw std::invalid_argument("solve: Ipopt refuses " + name + "=" + value + " (not of its type or out of its range)");
 }
 
 // Hands stride_kkt_ldl to Ipopt's HSL loader (once per process): Ipopt then finds the MA27

@@ -184,7 +184,7 @@ struct SolveResult {
 // Solves from the primal guess x0 (size numVariables()). With options.warm_start and duals
 // whose sizes match, Ipopt starts from those duals too. Never throws for a failed solve: the
 // status says what happened; throws std::invalid_argument for a guess of the wrong size or with
-// a non-finite value.
+// a non-finite value, and for an ipopt_options entry Ipopt refuses.
 SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, const SolverOptions& options,
                   InitialStateProvider* provider = nullptr, const PrimalDual* duals = nullptr);
 

@@ -228,14 +228,15 @@ planner::Goal segmentGoal(const Eigen::Ref<const Eigen::VectorXd>& tau, const Re
 planner::Goal segmentFinalState(const Eigen::Ref<const Eigen::VectorXd>& tau, const RelativeFrame& fr) {
   if (tau.size() != kTauDim) throw std::invalid_argument("segmentFinalState: tau must have " + std::to_string(kTauDim) + " entries");
   const int last = kSegmentBaseNodes - 1;
+  const auto t3 = [&](int i) { return Vec3(tau[i], tau[i + 1], tau[i + 2]); };
   planner::Goal g = segmentGoal(tau, fr);
   g.pin_final_state = true;
-  g.z = fr.pointToWorld(Vec3(tau[tauBase(last, 0)], tau[tauBase(last, 1)], tau[tauBase(last, 2)])).z();
+  g.z = fr.pointToWorld(t3(tauBase(last, bv::kPos))).z();
   g.roll = tau[tauBase(last, bv::kEuler)];
   g.pitch = tau[tauBase(last, bv::kEuler + 1)];
-  g.linear_velocity = fr.vectorToWorld(Vec3(tau[tauBase(last, bv::kVel)], tau[tauBase(last, bv::kVel + 1)], tau[tauBase(last, bv::kVel + 2)]));
+  g.linear_velocity = fr.vectorToWorld(t3(tauBase(last, bv::kVel)));
   // A constant yaw offset of the frame leaves the Euler rates as they are (decodeSegment too).
-  g.euler_rate = Vec3(tau[tauBase(last, bv::kEulerRate)], tau[tauBase(last, bv::kEulerRate + 1)], tau[tauBase(last, bv::kEulerRate + 2)]);
+  g.euler_rate = t3(tauBase(last, bv::kEulerRate));
   return g;
 }
 

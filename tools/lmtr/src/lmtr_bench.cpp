@@ -695,7 +695,8 @@ int runLmtrBench(const std::vector<std::string>& args) {
               {"heuristic_plain", naive.summary(length, o.acceptable_inf_pr)}};
     fig7["measured"] =
         "Paper Fig. 7: per receding-horizon cycle of held-out flat tasks, one 1.2 s problem whose goal is the final "
-        "base pose LMTR decodes (the mid-motion final state) and whose contact timing is LMTR's, refined by Ipopt "
+        "base pose or state LMTR decodes (the mid-motion final state; solver.final_state says which) and whose "
+        "contact timing is LMTR's, refined by Ipopt "
         "with the same options from three guesses: 'lmtr' (the decoded segment), 'heuristic' (base linearly "
         "interpolated from the start to that final state, LMTR's contact timing and second-stance footholds) and "
         "'heuristic_plain' (the same without LMTR's footholds). Per iteration: the cost, and two primal "

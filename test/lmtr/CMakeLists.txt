@@ -41,3 +41,6 @@ if(TARGET stride_lmtr_bench_lib)
     SOURCES test_lmtr_bench.cpp
     LIBS stride_lmtr_bench_lib nlohmann_json::nlohmann_json)
 endif()
+add_test(NAME LmtrTrain.NormalizationFloorsRoundOffEntries
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_train_normalization.py)
+set_tests_properties(LmtrTrain.NormalizationFloorsRoundOffEntries PROPERTIES LABELS unit TIMEOUT 120)

@@ -11,11 +11,11 @@ train="/usr/bin/python3 $root/tools/lmtr/train_cvae.py"
 
 "$gen" --kind flat --out "$work/flat_s3" --tasks 200 --of 8 --jobs 2 --seed 3
 $train --dataset "$work/flat_s3" --out "$root/models/lmtr_flat_v1.lmtr" \
-  --epochs 300 --hidden 256,256 --batch 64 --lr 1e-3 --beta 0.2 --eval-every 50 --threads 2 --quiet
+  --epochs 300 --hidden 256,256 --batch 64 --lr 1e-3 --beta 0.2 --eval-every 50 --threads 2 --quiet --std-floor 0
 
 "$gen" --kind terrain --out "$work/terrain_s1" --tasks 30 --segments 3 --of 6 --jobs 2 --seed 1
 $train --dataset "$work/terrain_s1" --out "$root/models/lmtr_terrain_v1.lmtr" \
-  --epochs 300 --hidden 128,128 --batch 32 --lr 1e-3 --beta 0.05 --eval-every 50 --quiet
+  --epochs 300 --hidden 128,128 --batch 32 --lr 1e-3 --beta 0.05 --eval-every 50 --quiet --std-floor 0
 
 # Held-out tasks (seed 1000, not used in training): 240 tasks x 3 cycles, 9-13 min each.
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 240 --cycles 3 --max-iter 60 \

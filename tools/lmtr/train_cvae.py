@@ -8,7 +8,7 @@ latent mode (paper Sec. III-C). Encoder q(z | tau, x) = N(mu, diag(sigma^2)), de
 p(tau | z, x) = N(MLP(z, x), I) on normalized tau, prior N(0, I); the loss per record is
 0.5 |tau_n - tau_hat_n|^2 + beta * KL(q || prior), beta ramped linearly from 0 over the warm-up
 epochs (so the decoder learns to use z before the KL term pulls q toward the prior).
-x and tau are normalized by their training mean and std (std 1 for constant entries).
+x and tau are normalized by their training mean and std, the std at least --std-floor.
 
 Exported (lmtr_model.py): the decoder, the normalization, and the expert (x, z) pairs with
 z = mu(tau, x) of the training records, for the onboard nearest-neighbour look-up.
@@ -73,9 +73,14 @@ def losses(model, tau_n, x_n, beta, generator=None):
     return recon + beta * kl, recon, kl
 
 
-def normalization(a):
+def normalization(a, std_floor=0.0):
     mean = a.mean(axis=0)
     std = a.std(axis=0)
+    if std_floor > 0.0:
+        # Entries that vary only by solver round-off (a segment's start pose in its own frame, a
+        # fixed lift height) would otherwise be blown up to unit variance and fitted as if noise
+        # were a feature; below the floor they are scaled by it.
+        return mean, np.maximum(std, std_floor)
     # Constant entries (fixed timings, a zero velocity component) stay as they are.
     std = np.where(std > 1e-9 * np.maximum(1.0, np.abs(mean)), std, 1.0)
     return mean, std
@@ -112,11 +117,16 @@ def main():
     p.add_argument("--eval-every", type=int, default=10, help="epochs between held-out look-up evaluations")
     p.add_argument("--lookup-weights", default="uniform", help="'uniform' or x_dim comma-separated weights")
     p.add_argument("--max-pairs", type=int, default=4000, help="cap on the exported expert (x, z) pairs")
+    p.add_argument("--std-floor", type=float, default=1e-3,
+                   help="least std used to normalize an x or tau entry (in its own units: m, s, rad, "
+                        "m/s, weight-normalized force); 0: the training std, 1 for constant entries")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--reference", help="also write JSON test vectors (z, x, torch's tau) for the C++ decoder")
     p.add_argument("--quiet", action="store_true", help="print only every 10th epoch")
     a = p.parse_args()
+    if not a.std_floor >= 0.0:
+        raise SystemExit(f"train_cvae: --std-floor must be >= 0, got {a.std_floor}")
 
     torch.set_default_dtype(torch.float64)
     torch.manual_seed(a.seed)
@@ -148,8 +158,8 @@ def main():
     is_val = np.isin(task_ids, val_tasks)
     tr, va = np.where(~is_val)[0], np.where(is_val)[0]
 
-    x_mean, x_std = normalization(x[tr])
-    tau_mean, tau_std = normalization(tau[tr])
+    x_mean, x_std = normalization(x[tr], a.std_floor)
+    tau_mean, tau_std = normalization(tau[tr], a.std_floor)
     xn = torch.from_numpy((x - x_mean) / x_std)
     taun = torch.from_numpy((tau - tau_mean) / tau_std)
     hidden = [int(h) for h in a.hidden.split(",") if h]
@@ -246,7 +256,7 @@ def main():
     metadata = {
         "kind": d["kind"], "x_fields": d["x_fields"], "tau_fields": d["tau_fields"], "z_dim": a.z_dim,
         "hidden": hidden, "activation": a.activation, "epochs": a.epochs, "beta": a.beta, "warmup_epochs": warmup,
-        "seed": a.seed, "lr": a.lr, "batch": a.batch, "train_records": int(len(tr)), "val_records": int(len(va)),
+        "seed": a.seed, "std_floor": a.std_floor, "lr": a.lr, "batch": a.batch, "train_records": int(len(tr)), "val_records": int(len(va)),
         "dataset": [os.path.abspath(f) for f in a.dataset], "dataset_generator": [p_["generator"] for p_ in parts],
         "final": history[-1], "recon_own_z": own, "recon_zero_z": zero, "torch": torch.__version__,
         "lookup": "nearest" if lookup_k == 1 else f"idw-{lookup_k}", "weight_decay": a.weight_decay,

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -272,4 +274,12 @@ TEST(Sil, CommandLineErrorsAreClear) {
   r = sil("--scenario " + scenario("stand.yaml") + " --max-speed 0");
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.out.find("--max-speed"), std::string::npos) << r.out;
+  // The onboard refuses a missing model and the run ends at once: before, the lockstep sim waited
+  // out the 600 s wall limit for commands that were never coming.
+  const auto t0 = std::chrono::steady_clock::now();
+  r = sil("--scenario " + scenario("flat_lmtr_4m.yaml") + " --gait lmtr --no-depth --duration 1 --lmtr-model /nonexistent/m.lmtr");
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.out.find("LMTR model file '/nonexistent/m.lmtr' cannot be opened"), std::string::npos) << r.out;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 60.0)
+      << "stride_sil should stop the simulator when the onboard fails";
 }

@@ -47,6 +47,7 @@ const char* kUsage =
     "  --gait stand|walk|trot|lmtr   overrides the scenario's gait (lmtr: the learned initializer)\n"
     "  --mpc-hz F                    MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
     "  --max-iter N                  Ipopt iterations per MPC cycle (default: the gait preset's: walk 30, trot 20, lmtr 30)\n"
+    "  --lmtr-model FILE             gait lmtr: passed to stride_onboard (default models/lmtr_{flat,terrain}_v1.lmtr)\n"
     "  --max-speed MPS               passed to stride_onboard: segment goals advance at most this fast\n"
     "                                (default: the gait preset's: walk 0.1, trot 0.35, lmtr 0.7 m/s)\n"
     "  --frames DIR                  the simulator renders PNG frames into DIR (every 0.5 s of sim time)\n"
@@ -88,7 +89,7 @@ double number(const std::string& opt, const std::string& v, double lo, double hi
 }
 
 struct Args {
-  std::string scenario, gait, log, report, initial = "stand", lcm_url, artifacts, frames;
+  std::string scenario, gait, log, report, initial = "stand", lcm_url, artifacts, frames, lmtr_model;
   std::optional<double> mpc_hz, duration, stop_commands_at, max_iter, max_speed;
   std::optional<int> wbc_cpu;
   std::vector<std::string> planner_params;
@@ -116,6 +117,7 @@ Args parse(int argc, char** argv) {
     else if (opt == "--wbc-cpu") a.wbc_cpu = static_cast<int>(number(opt, value(), 0, 1023));
     else if (opt == "--max-iter") a.max_iter = number(opt, value(), 1, 10000);
     else if (opt == "--max-speed") a.max_speed = number(opt, value(), 0.01, 1.5);
+    else if (opt == "--lmtr-model") a.lmtr_model = value();
     else if (opt == "--planner-param") a.planner_params.push_back(value());
     else if (opt == "--map-param") a.map_params.push_back(value());
     else if (opt == "--artifacts") a.artifacts = value();
@@ -206,8 +208,13 @@ void collect(std::vector<Child*> kids, double max_wall_s) {
           }
         }
       }
-      if (!k->exited) {
-        if (waitpid(k->pid, &k->status, WNOHANG) == k->pid) k->exited = true;
+      if (!k->exited && waitpid(k->pid, &k->status, WNOHANG) == k->pid) {
+        k->exited = true;
+        // A failed partner is not coming back: a lockstep sim would otherwise wait out the wall
+        // limit for commands (10 min for a missing LMTR model file).
+        if (!(WIFEXITED(k->status) && WEXITSTATUS(k->status) == 0))
+          for (Child* other : kids)
+            if (!other->exited) kill(other->pid, SIGTERM);
       }
       if (!k->exited || k->out_fd >= 0) all_done = false;
     }
@@ -382,6 +389,7 @@ int main(int argc, char** argv) {
     std::snprintf(buf, sizeof buf, "%.17g", *args.max_speed);
     onboard_cmd.insert(onboard_cmd.end(), {"--max-speed", buf});
   }
+  if (!args.lmtr_model.empty()) onboard_cmd.insert(onboard_cmd.end(), {"--lmtr-model", args.lmtr_model});
   if (walking && !args.artifacts.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(args.artifacts, ec);

@@ -15,7 +15,7 @@ rng = np.random.default_rng(0)
 n = 500
 a = np.stack([
     rng.normal(0.0, 1e-8, n),          # a segment's start x in its own frame: round-off only
-    0.03 + rng.normal(0.0, 1e-9, n),   # a fixed lift height
+    0.03 + rng.normal(0.0, 1e-9, n),   # a stance foot's height on flat ground
     rng.normal(0.4, 0.1, n),           # a real feature
     np.full(n, 0.2),                   # exactly constant
 ], axis=1)

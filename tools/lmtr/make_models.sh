@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# How models/lmtr_flat_v1.lmtr and models/lmtr_terrain_v1.lmtr were made (and the Fig. 7 figures
-# in models/README.md). About an hour on 2 busy cores; set WORK to keep the data elsewhere.
+# How models/lmtr_flat_v1.lmtr, lmtr_flat_v2.lmtr and lmtr_terrain_v1.lmtr were made (and the Fig. 7 figures
+# in models/README.md). About two hours on 2 busy cores; set WORK to keep the data elsewhere.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build="${STRIDE_BUILD_DIR:-$root/build}"
@@ -13,11 +13,21 @@ train="/usr/bin/python3 $root/tools/lmtr/train_cvae.py"
 $train --dataset "$work/flat_s3" --out "$root/models/lmtr_flat_v1.lmtr" \
   --epochs 300 --hidden 256,256 --batch 64 --lr 1e-3 --beta 0.2 --eval-every 50 --threads 2 --quiet --std-floor 0
 
+# v2 (session 14): the same expert settings, 8x the tasks (two seeds), the default --std-floor;
+# about 10 min of generation and 28 min of training on 2 cores. Fig. 7's model; the runtime keeps v1.
+"$gen" --kind flat --out "$work/flat_s5_big" --tasks 1600 --of 16 --jobs 2 --seed 5
+"$gen" --kind flat --out "$work/flat_s7_big" --tasks 1600 --of 16 --jobs 2 --seed 7
+$train --dataset "$work/flat_s5_big" "$work/flat_s7_big" --out "$root/models/lmtr_flat_v2.lmtr" \
+  --epochs 300 --hidden 256,256 --batch 64 --lr 1e-3 --beta 0.2 --eval-every 50 --threads 1 --quiet --max-pairs 12000
+
 "$gen" --kind terrain --out "$work/terrain_s1" --tasks 30 --segments 3 --of 6 --jobs 2 --seed 1
 $train --dataset "$work/terrain_s1" --out "$root/models/lmtr_terrain_v1.lmtr" \
   --epochs 300 --hidden 128,128 --batch 32 --lr 1e-3 --beta 0.05 --eval-every 50 --quiet --std-floor 0
 
 # Held-out tasks (seed 1000, not used in training): 240 tasks x 3 cycles, 9-13 min each.
+"$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v2.lmtr" --tasks 240 --cycles 3 --max-iter 60 \
+  --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis --decoder-runs 2000 \
+  --out-json "$root/models/lmtr_flat_v2.fig7.json" --png "$root/models/lmtr_flat_v2.fig7.png"
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 240 --cycles 3 --max-iter 60 \
   --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
   --out-json "$root/models/lmtr_flat_v1.fig7.json" --png "$root/models/lmtr_flat_v1.fig7.png"

@@ -78,8 +78,8 @@ def normalization(a, std_floor=0.0):
     std = a.std(axis=0)
     if std_floor > 0.0:
         # Entries that vary only by solver round-off (a segment's start pose in its own frame, a
-        # fixed lift height) would otherwise be blown up to unit variance and fitted as if noise
-        # were a feature; below the floor they are scaled by it.
+        # stance foot's height on flat ground) would otherwise be blown up to unit variance and
+        # fitted as if noise were a feature; below the floor they are scaled by it.
         return mean, np.maximum(std, std_floor)
     # Constant entries (fixed timings, a zero velocity component) stay as they are.
     std = np.where(std > 1e-9 * np.maximum(1.0, np.abs(mean)), std, 1.0)

@@ -14,7 +14,7 @@ $train --dataset "$work/flat_s3" --out "$root/models/lmtr_flat_v1.lmtr" \
   --epochs 300 --hidden 256,256 --batch 64 --lr 1e-3 --beta 0.2 --eval-every 50 --threads 2 --quiet --std-floor 0
 
 # v2 (session 14): the same expert settings, 8x the tasks (two seeds), the default --std-floor;
-# about 10 min of generation and 28 min of training on 2 cores. Fig. 7's model; the runtime keeps v1.
+# about 10 min of generation and 28 min of training on 2 cores. Measured in Fig. 7; the runtime keeps v1.
 "$gen" --kind flat --out "$work/flat_s5_big" --tasks 1600 --of 16 --jobs 2 --seed 5
 "$gen" --kind flat --out "$work/flat_s7_big" --tasks 1600 --of 16 --jobs 2 --seed 7
 $train --dataset "$work/flat_s5_big" "$work/flat_s7_big" --out "$root/models/lmtr_flat_v2.lmtr" \
@@ -28,6 +28,12 @@ $train --dataset "$work/terrain_s1" --out "$root/models/lmtr_terrain_v1.lmtr" \
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v2.lmtr" --tasks 240 --cycles 3 --max-iter 60 \
   --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis --decoder-runs 2000 \
   --out-json "$root/models/lmtr_flat_v2.fig7.json" --png "$root/models/lmtr_flat_v2.fig7.png"
+# The next 240 held-out tasks (session 14's check), both models.
+for m in v1 v2; do
+  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_$m.lmtr" --first-task 240 --tasks 240 --cycles 3 \
+    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
+    --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_$m.fig7_tasks240.json"
+done
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 240 --cycles 3 --max-iter 60 \
   --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
   --out-json "$root/models/lmtr_flat_v1.fig7.json" --png "$root/models/lmtr_flat_v1.fig7.png"

@@ -1,12 +1,16 @@
 // stride_bench lmtr's Fig. 7 case on one held-out cycle: the JSON says what it measured and holds
 // per-iteration curves of both guesses on the same problem; a seed the model was trained on is
 // refused (the tasks would not be held out).
+#include <stride/lmtr/crc32.hpp>
 #include <stride/lmtr_tools/lmtr_bench.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -46,6 +50,17 @@ TEST(LmtrBench, Fig7JsonDescribesOneHeldOutCycleOfBothGuesses) {
   EXPECT_EQ(fig7["solver"]["hessian"], "exact");
   EXPECT_TRUE(fig7["solver"]["lmtr_guess_c2"].get<bool>());
   EXPECT_EQ(fig7["training_seeds"], nlohmann::json::array({3}));
+  {
+    std::ifstream in(kModel, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    char crc[9];
+    std::snprintf(crc, sizeof crc, "%08x", static_cast<unsigned>(stride::lmtr::crc32(bytes.data(), bytes.size())));
+    for (const nlohmann::json* bench_case : {&fig7, &all["cases"][0]}) {
+      EXPECT_EQ((*bench_case)["model"]["file"], kModel);
+      EXPECT_EQ((*bench_case)["model"]["bytes"], bytes.size());
+      EXPECT_EQ((*bench_case)["model"]["crc32"], crc) << "the JSON names the model file it measured";
+    }
+  }
   for (const char* k : {"lmtr", "heuristic", "heuristic_plain"}) {
     const nlohmann::json& g = fig7[k];
     ASSERT_EQ(g["mean_inf_pr"].size(), 9u) << k;

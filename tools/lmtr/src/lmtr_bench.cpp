@@ -2,6 +2,7 @@
 #include <stride/lmtr_tools/lmtr_bench.hpp>
 
 #include <stride/init/naive_guess.hpp>
+#include <stride/lmtr/crc32.hpp>
 #include <stride/lmtr/initializer.hpp>
 #include <stride/planner/kkt_ldl.hpp>
 #include <stride/planner/robot_model.hpp>
@@ -441,6 +442,16 @@ int runLmtrBench(const std::vector<std::string>& args) {
                                       " is a seed of the model's training data: the tasks would not be held out");
     }
 
+    // Which file was measured: its path as given, size and CRC-32 (the one of zlib.crc32).
+    json model_file;
+    {
+      std::ifstream in(o.model, std::ios::binary);
+      const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      char crc[9];
+      std::snprintf(crc, sizeof crc, "%08x", static_cast<unsigned>(lmtr::crc32(bytes.data(), bytes.size())));
+      model_file = {{"file", o.model}, {"bytes", bytes.size()}, {"crc32", crc}};
+    }
+
     // Decoder (look-up + decode) time on the x of real tasks.
     std::vector<double> decode_ms, decode_cpu_ms;
     {
@@ -467,6 +478,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
                  {"cpu_median_ms", percentile(decode_cpu_ms, 0.5)},
                  {"cpu_p99_ms", percentile(decode_cpu_ms, 0.99)},
                  {"cpu_max_ms", percentile(decode_cpu_ms, 1.0)},
+                 {"model", model_file},
                  {"pairs", lmtr_init->model().numPairs()},
                  {"x_dim", lmtr_init->model().x_dim},
                  {"tau_dim", lmtr_init->model().tau_dim}};
@@ -715,6 +727,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
     fig7["expert_segments"] = expert_segments;
     fig7["expert_tasks_cut_short"] = expert_tasks_short;
     fig7["training_seeds"] = training_seeds;
+    fig7["model"] = model_file;
     fig7["solver"] = json{{"max_iterations", o.max_iterations},
                           {"hessian", o.exact_hessian ? (o.cost_hessian ? "exact, cost only" : "exact") : "limited-memory"},
                           {"warm_start_mu", o.warm_start_mu > 0.0 ? json(o.warm_start_mu) : json(nullptr)},

@@ -304,6 +304,51 @@ TEST(SolveApi, ForceVariableScalingSolvesTheSameProblemInOurUnits) {
   expectThrowsWith([&] { solve(p, guess, capped); }, "force_variable_scale");
 }
 
+// hessian_damping adds rho * I to the Lagrangian's Hessian: the same KKT points (the converged
+// cost and violation match the undamped solve), other iterates, and shorter steps when rho is large.
+TEST(SolveApi, HessianDampingSolvesTheSameProblemWithShorterSteps) {
+  const auto tf = test::loadCase("trot_1.2s_flat");
+  TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);
+  const std::vector<double> guess = init::naiveGuess(p);
+  SolverOptions o;
+  o.max_iterations = 200;
+  o.exact_hessian = true;
+  const SolveResult plain = solve(p, guess, o);
+  o.hessian_damping = 0.01;
+  const SolveResult damped = solve(p, guess, o);
+  ASSERT_TRUE(plain.stats.converged) << plain.stats.status;
+  ASSERT_TRUE(damped.stats.converged) << damped.stats.status;
+  EXPECT_LE(damped.stats.final_inf_pr, 1e-4);
+  EXPECT_NEAR(damped.stats.final_cost, plain.stats.final_cost, 0.1 * plain.stats.final_cost);
+  ASSERT_GE(std::min(plain.stats.per_iteration.size(), damped.stats.per_iteration.size()), 2u);
+  EXPECT_NE(damped.stats.per_iteration[1].cost, plain.stats.per_iteration[1].cost) << "the damping changed no step";
+  RecordProperty("iterations_undamped", plain.stats.iterations);
+  RecordProperty("iterations_damped", damped.stats.iterations);
+  // A large damping leaves the first steps nearly pure feasibility corrections: after 3
+  // iterations the iterate has moved less from the guess than the undamped one.
+  const auto moved = [&](const SolveResult& r) {
+    double d = 0.0;
+    for (std::size_t i = 0; i < guess.size(); ++i) d += (r.point.x[i] - guess[i]) * (r.point.x[i] - guess[i]);
+    return std::sqrt(d);
+  };
+  SolverOptions capped = o;
+  capped.max_iterations = 3;
+  capped.return_best_iterate = false;
+  capped.hessian_damping = 0.0;
+  const double moved_plain = moved(solve(p, guess, capped));
+  capped.hessian_damping = 1e3;
+  const double moved_damped = moved(solve(p, guess, capped));
+  EXPECT_LT(moved_damped, moved_plain) << "undamped " << moved_plain << ", damped " << moved_damped;
+  // Bad values are refused, as is a damping without an exact Hessian.
+  capped.hessian_damping = -1.0;
+  expectThrowsWith([&] { solve(p, guess, capped); }, "hessian_damping");
+  capped.hessian_damping = std::nan("");
+  expectThrowsWith([&] { solve(p, guess, capped); }, "hessian_damping");
+  capped.hessian_damping = 0.01;
+  capped.exact_hessian = false;
+  expectThrowsWith([&] { solve(p, guess, capped); }, "exact_hessian");
+}
+
 // record_iterate_violation: each iterate's own violation, iteration 0 the guess's and the last the
 // converged point's; not recorded (NaN) by default.
 TEST(SolveApi, IterateViolationsAreRecordedInOurUnits) {

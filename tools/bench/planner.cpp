@@ -1,4 +1,4 @@
-// stride_bench planner [--case NAME] [--runs N] [--max-iter N] [--lbfgs|--exact-hessian]
+// stride_bench planner [--case NAME] [--runs N] [--max-iter N] [--lbfgs|--exact-hessian] [--hessian-damping RHO]
 //                      [--linear-solver ldl|mumps] [--param name=value]... [--ipopt name=value]...
 //                      [--cases-dir DIR] [--mpc-defaults] [--fresh-kkt-analysis] [--cubic-guess] --json
 // Solves each benchmark task from its naive guess N times (a fresh Ipopt application every
@@ -66,6 +66,7 @@ int runPlanner(int argc, char** argv) {
       else if (a == "--json") json = true;
       else if (a == "--lbfgs") base_opt.exact_hessian = false;
       else if (a == "--exact-hessian") base_opt.exact_hessian = true;
+      else if (a == "--hessian-damping") base_opt.hessian_damping = std::stod(next());
       else if (a == "--cases-dir") dir = next();
       else if (a == "--mpc-defaults") mpc_defaults = true;
       else if (a == "--fresh-kkt-analysis") fresh_kkt_analysis = true;
@@ -82,6 +83,7 @@ int runPlanner(int argc, char** argv) {
       planner::SolverOptions d;
       d.exact_hessian = base_opt.exact_hessian;
       d.linear_solver = base_opt.linear_solver;
+      d.hessian_damping = base_opt.hessian_damping;
       base_opt = d;
     }
     base_opt.ipopt_options.insert(base_opt.ipopt_options.end(), user_ipopt.begin(), user_ipopt.end());
@@ -156,6 +158,7 @@ int runPlanner(int argc, char** argv) {
       out["durations_optimized"] = true;
       out["feet_with_durations_moved"] = durations_moved;
       out["hessian"] = base_opt.exact_hessian ? "exact" : "limited-memory";
+      out["hessian_damping"] = base_opt.hessian_damping;
       out["linear_solver"] = last.stats.linear_solver;
       out["guess"] = guess_opt.base_profile == init::NaiveGuessOptions::BaseProfile::kCubic ? "cubic" : "linear";
       out["solver_options"] = mpc_defaults ? "SolverOptions{} (MPC)" : "coldStartOptions()";

@@ -70,7 +70,7 @@ class Tnlp final : public Ipopt::TNLP {
     n = problem_.numVariables();
     m = problem_.numConstraints();
     nnz_jac_g = problem_.jacobianNonZeros();
-    nnz_h_lag = options_.exact_hessian ? problem_.hessianNonZeros() : 0;
+    nnz_h_lag = options_.exact_hessian ? problem_.hessianNonZeros() + (options_.hessian_damping > 0.0 ? n : 0) : 0;
     style = C_STYLE;
     return true;
   }
@@ -162,15 +162,19 @@ class Tnlp final : public Ipopt::TNLP {
   bool eval_h(Index, const Number* x, bool, Number obj_factor, Index, const Number* lambda, bool, Index nele,
               Index* iRow, Index* jCol, Number* values) override {
     if (!options_.exact_hessian) return false;
+    const Index own = problem_.hessianNonZeros();
     if (values == nullptr) {
       const auto& r = problem_.hessianRows();
       const auto& c = problem_.hessianCols();
-      for (Index k = 0; k < nele; ++k) {
+      for (Index k = 0; k < own; ++k) {
         iRow[k] = r[static_cast<size_t>(k)];
         jCol[k] = c[static_cast<size_t>(k)];
       }
+      // Damping entries after the problem's own (Ipopt sums duplicate positions).
+      for (Index k = own; k < nele; ++k) iRow[k] = jCol[k] = k - own;
     } else {
       problem_.hessianValues(x, obj_factor, lambda, values, !options_.objective_only_hessian);
+      for (Index k = own; k < nele; ++k) values[k] = options_.hessian_damping;
     }
     return true;
   }
@@ -367,6 +371,11 @@ SolveResult solve(TrajectoryProblem& problem, const std::vector<double>& x0, con
   if (!(options.force_variable_scale >= 0.0) || !std::isfinite(options.force_variable_scale))
     throw std::invalid_argument("solve: force_variable_scale must be finite and >= 0 (0: off), not " +
                                 std::to_string(options.force_variable_scale));
+  if (!(options.hessian_damping >= 0.0) || !std::isfinite(options.hessian_damping))
+    throw std::invalid_argument("solve: hessian_damping must be finite and >= 0 (0: off), not " +
+                                std::to_string(options.hessian_damping));
+  if (options.hessian_damping > 0.0 && !options.exact_hessian)
+    throw std::invalid_argument("solve: hessian_damping needs exact_hessian (Ipopt's quasi-Newton has no Hessian to damp)");
   SolveResult result;
   const auto t0 = Clock::now();
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();

@@ -55,6 +55,7 @@ struct BenchOptions {
   bool exact_hessian = false;
   bool cost_hessian = false;   // SolverOptions::objective_only_hessian (with --exact-hessian)
   double force_scale = 0.0;    // SolverOptions::force_variable_scale of every solve (0: off)
+  double hessian_damping = 0.0;  // SolverOptions::hessian_damping (with --exact-hessian)
   double warm_start_mu = 0.0;  // > 0: SolverOptions::warm_start with this mu_init
   // Where the receding-horizon tasks come from: "expert" (default): the segments of held-out
   // expert chains (the training data's generator with another seed, so the same distribution
@@ -84,7 +85,7 @@ const char* kUsage =
     "                         [--c2] [--force-fit] [--force-ridge R] [--diagnose] [--oracle-z]\n"
     "                         [--exact-hessian] [--warm-start-mu MU] [--force-scale S] [--snap-bounds F] [--chain expert|lmtr] [--oracle-duals]\n"
     "                         [--candidates K] [--select max|l1] [--cost-hessian] [--print-curves] [--fresh-kkt-analysis]\n"
-    "                         [--oracle-blend A] [--final-state pose|full]\n"
+    "                         [--oracle-blend A] [--final-state pose|full] [--hessian-damping RHO]\n"
     "  --final-state: the refined problem's goal is LMTR's decoded final pose (x, y, yaw; default) or\n"
     "                 its whole final base state (pose, height, roll, pitch, velocity, Euler rates)";
 
@@ -367,6 +368,7 @@ BenchOptions parse(const std::vector<std::string>& args) {
     else if (a == "--out-json") o.out_json = v;
     else if (a == "--warm-start-mu") o.warm_start_mu = std::stod(v);
     else if (a == "--force-scale") o.force_scale = std::stod(v);
+    else if (a == "--hessian-damping") o.hessian_damping = std::stod(v);
     else if (a == "--chain") {
       if (v != "expert" && v != "lmtr") throw std::invalid_argument("--chain must be 'expert' or 'lmtr'");
       o.chain = v;
@@ -405,6 +407,9 @@ BenchOptions parse(const std::vector<std::string>& args) {
     throw std::invalid_argument("--oracle-blend replaces the decode: not with --oracle-z or --candidates");
   if (o.oracle_blend >= 0.0 && o.chain != "expert") throw std::invalid_argument("--oracle-blend needs --chain expert (the expert's tau)");
   if (o.cost_hessian && !o.exact_hessian) throw std::invalid_argument("--cost-hessian needs --exact-hessian");
+  if (!(o.hessian_damping >= 0.0) || !std::isfinite(o.hessian_damping))
+    throw std::invalid_argument("--hessian-damping must be >= 0 (0: off)");
+  if (o.hessian_damping > 0.0 && !o.exact_hessian) throw std::invalid_argument("--hessian-damping needs --exact-hessian");
   if (o.tasks < 1 || o.cycles < 1 || o.max_iterations < 1 || o.decoder_runs < 1)
     throw std::invalid_argument("--tasks, --cycles, --max-iter and --decoder-runs must be >= 1");
   return o;
@@ -489,6 +494,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
     so.ipopt_options = o.ipopt_options;
     so.exact_hessian = o.exact_hessian;
     so.objective_only_hessian = o.cost_hessian;
+    so.hessian_damping = o.hessian_damping;
     so.force_variable_scale = o.force_scale;
     so.record_iterate_violation = true;
     if (o.warm_start_mu > 0.0) {
@@ -732,6 +738,7 @@ int runLmtrBench(const std::vector<std::string>& args) {
                           {"hessian", o.exact_hessian ? (o.cost_hessian ? "exact, cost only" : "exact") : "limited-memory"},
                           {"warm_start_mu", o.warm_start_mu > 0.0 ? json(o.warm_start_mu) : json(nullptr)},
                           {"force_variable_scale", o.force_scale > 0.0 ? json(o.force_scale) : json(nullptr)},
+                          {"hessian_damping", o.hessian_damping},
                           {"oracle_duals", o.oracle_duals},
                           {"lmtr_guess_c2", o.guess.make_base_c2},
                           {"lmtr_guess_force_fit", o.guess.fit_forces},

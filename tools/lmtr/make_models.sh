@@ -34,6 +34,15 @@ for m in v1 v2; do
     --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
     --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_$m.fig7_tasks240.json"
 done
+# Tasks 480-719 (session 15), both models, also with the exact Hessian damped by 0.01 I.
+for m in v1 v2; do
+  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_$m.lmtr" --first-task 480 --tasks 240 --cycles 3 \
+    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
+    --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_$m.fig7_tasks480.json"
+  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_$m.lmtr" --first-task 480 --tasks 240 --cycles 3 \
+    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
+    --hessian-damping 0.01 --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_$m.fig7_tasks480_damped.json"
+done
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 240 --cycles 3 --max-iter 60 \
   --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
   --out-json "$root/models/lmtr_flat_v1.fig7.json" --png "$root/models/lmtr_flat_v1.fig7.png"

@@ -123,16 +123,18 @@ TEST(Walking, PerceivingLockstepTrotIsDeterministic) {
   EXPECT_EQ(a.report["command_digest"], b.report["command_digest"]);
 }
 
-// Issue #7: the LMTR initializer onboard (2.5 Hz, 1.2 s horizon, the shipped flat model) trots
-// to a goal 4 m ahead with the base speed above 0.7 m/s (the paper's hardware run). Measured
-// when added (session 7, lockstep, noise seeds 1-10): 9 of 10 reach the goal without a fall at
-// 10.3-11.0 s, peak speed 0.85-0.96 m/s, no cycle falling back; seed 3 falls at 9.47 s (tilt,
-// after 3.76 m, at 1.35 m/s). This is seed 1 (the scenario's).
+// Issue #7: the LMTR initializer onboard (2.5 Hz, 1.2 s horizon, the runtime's flat model, v2)
+// trots to a goal 4 m ahead with the base speed above 0.7 m/s (the paper's hardware run).
+// Measured (session 15, lockstep, noise seeds 1-10): 10 of 10 reach the goal without a fall at
+// 9.5-10.2 s, peak speed 0.95-1.05 m/s, no cycle falling back. This is noise seed 2: without the
+// preset's leg_reach 0.85 it falls at 7.9 s (a hind foot placed far forward slides in stance).
 TEST(Walking, LmtrTrotCoversFourMetresAboveSevenTenthsOfAMetrePerSecond) {
-  const SilRun r = sil("--scenario " + scenario("flat_lmtr_4m.yaml") + " --gait lmtr --no-depth --stop-on-fall");
+  const SilRun r = sil("--scenario " + scenario("flat_lmtr_4m.yaml") + " --gait lmtr --no-depth --stop-on-fall --seed 2");
   ASSERT_EQ(r.rc, 0) << r.out;
   const auto& j = r.report;
   const auto& o = j["onboard"];
+  EXPECT_NE(o.value("lmtr_model", "").find("lmtr_flat_v2.lmtr"), std::string::npos) << o.value("lmtr_model", "");
+  EXPECT_DOUBLE_EQ(o.value("leg_reach", 0.0), 0.85);
   std::printf("lmtr 4 m: reached %d at %s s, fell %d (%s), distance %.2f m, max speed %.2f m/s, cycles %d replans %d fallbacks %d, "
               "%.1f Hz, horizon %.1f s, solve p50 %.0f ms\n",
               j.value("reached_goal", false), j["sim"]["goal_reached_at_s"].dump().c_str(), j.value("fell", true),

@@ -47,7 +47,7 @@ const char* kUsage =
     "  --gait stand|walk|trot|lmtr   overrides the scenario's gait (lmtr: the learned initializer)\n"
     "  --mpc-hz F                    MPC rate (default: the scenario's mpc_hz, else walk 1, trot 10)\n"
     "  --max-iter N                  Ipopt iterations per MPC cycle (default: the gait preset's: walk 30, trot 20, lmtr 30)\n"
-    "  --lmtr-model FILE             gait lmtr: passed to stride_onboard (default models/lmtr_{flat,terrain}_v1.lmtr)\n"
+    "  --lmtr-model FILE             gait lmtr: passed to stride_onboard (default models/lmtr_flat_v2.lmtr, models/lmtr_terrain_v1.lmtr)\n"
     "  --max-speed MPS               passed to stride_onboard: segment goals advance at most this fast\n"
     "                                (default: the gait preset's: walk 0.1, trot 0.35, lmtr 0.7 m/s)\n"
     "  --frames DIR                  the simulator renders PNG frames into DIR (every 0.5 s of sim time)\n"

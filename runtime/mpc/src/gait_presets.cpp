@@ -95,6 +95,12 @@ GaitPreset gaitPreset(scenario::Gait gait, double rate_hz) {
     // -0.03..-0.07 fell at 6.6-9.8 s, -0.10 at 5.6 s. With the WBC's friction diamond (session 7,
     // main): 9 of 10 seeds reach the goal at 10.3-11.0 s, 0.85-0.96 m/s peak; seed 3 falls at 9.47 s.
     p.base_height_offset_m = -0.08;
+    // Feet within 0.85 leg lengths of their hips. Without it the v2 model (11520 pairs) planned a
+    // hind touchdown ~0.27 m ahead of its nominal place; that foot slid 0.2 m in stance and the
+    // robot fell. stride_sil flat_lmtr_4m --no-depth, noise seeds 1-10 (session 15): v2 3 of 10
+    // reach without, 6 of 10 at 0.9, 10 of 10 at 0.85 (9.5-10.2 s, peak 0.95-1.05 m/s, no
+    // cycle falling back); v1 9 of 10 without, 10 of 10 at 0.85 (10.1-10.8 s).
+    p.planner_params = {{"leg_reach", 0.85}};
   }
   if (rate_hz > 0.0) p.rate_hz = rate_hz;
   return p;

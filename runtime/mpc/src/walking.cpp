@@ -186,17 +186,21 @@ std::unique_ptr<mpc::CycleInitializer> WalkingStack::makeInitializer() const {
     return std::make_unique<mpc::RecedingHeuristic>(h);
   }
   const bool terrain = !options_.scenario.boxes.empty();
-  const std::string path = !options_.lmtr_model.empty() ? options_.lmtr_model
-                           : terrain                    ? defaultLmtrModelPath(true)
-                                                        : defaultLmtrModelPath(false);
+  const std::string path = lmtrModelPath();
   // fromFile throws with the path and the reason (missing, wrong version, wrong dimensions).
   return std::make_unique<lmtr::LmtrCycleInitializer>(
       lmtr::LmtrInitializer::fromFile(path, terrain ? lmtr::TaskKind::kTerrain : lmtr::TaskKind::kFlat));
 }
 
+std::string WalkingStack::lmtrModelPath() const {
+  if (!options_.lmtr_model.empty()) return options_.lmtr_model;
+  return defaultLmtrModelPath(!options_.scenario.boxes.empty());
+}
+
+// Flat: v2 (11520 expert pairs; models/README.md, session 15), with the LMTR preset's leg_reach.
 std::string defaultLmtrModelPath(bool terrain) {
   if (const char* env = std::getenv(terrain ? "STRIDE_LMTR_TERRAIN_MODEL" : "STRIDE_LMTR_MODEL")) return env;
-  return std::string(STRIDE_MODELS_DIR) + (terrain ? "/lmtr_terrain_v1.lmtr" : "/lmtr_flat_v1.lmtr");
+  return std::string(STRIDE_MODELS_DIR) + (terrain ? "/lmtr_terrain_v1.lmtr" : "/lmtr_flat_v2.lmtr");
 }
 
 mpc::UserGoal WalkingStack::goalAt(double t) {
@@ -384,6 +388,8 @@ nlohmann::json WalkingStack::summary() const {
   j["planner_duration_window_s"] = params_.duration_window;
   j["goal_speed_limit_mps"] = preset_.max_speed_mps;
   j["initializer"] = controller_->initializer().name();
+  if (options_.scenario.gait == scenario::Gait::Lmtr) j["lmtr_model"] = lmtrModelPath();
+  j["leg_reach"] = params_.leg_reach;
   j["replans"] = c.accepted;
   j["mpc_cycles"] = c.cycles;
   j["mpc_failed_solves"] = c.failed;

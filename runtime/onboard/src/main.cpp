@@ -32,7 +32,7 @@ const char* kUsage =
     "                               hind_riser_margin_m, hind_edge_margin_m, range_of_motion_raise_m,\n"
     "                               clock_lift_offs 0|1, hind_step_clearance 0|1)\n"
     "  --tracking-csv PATH          write planned vs executed base and feet (walk, trot)\n"
-    "  --lmtr-model PATH            gait lmtr: the model file (default models/lmtr_{flat,terrain}_v1.lmtr)\n"
+    "  --lmtr-model PATH            gait lmtr: the model file (default models/lmtr_flat_v2.lmtr, models/lmtr_terrain_v1.lmtr)\n"
     "  --solver-csv PATH            write cost and inf_pr per iteration per MPC cycle (walk, trot)\n"
     "  --cycle-csv PATH             write one row per MPC cycle: the guess's worst violation, how far the\n"
     "                               in-solver updates moved the target, iterations, outcome (walk, trot)\n"

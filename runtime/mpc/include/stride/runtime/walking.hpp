@@ -121,6 +121,7 @@ class WalkingStack final : public OnboardExtension {
 
  private:
   std::unique_ptr<mpc::CycleInitializer> makeInitializer() const;
+  std::string lmtrModelPath() const;  // the LMTR model file this stack loads (gait lmtr)
   void onCycle(const mpc::CycleReport& report, const mpc::MpcPlan* plan);
   mpc::UserGoal goalAt(double t);
   void lcmLoop();

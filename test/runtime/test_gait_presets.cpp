@@ -67,5 +67,12 @@ TEST(GaitPresets, TheWalkKeepsFootholdsOffEdgesWithValidPlannerSettings) {
   EXPECT_DOUBLE_EQ(p.shank_knee_offset_xy, 0.22);
   EXPECT_DOUBLE_EQ(p.shank_knee_offset_z, 0.24);
   EXPECT_TRUE(runtime::gaitPreset(scenario::Gait::Trot, 0.0).planner_params.empty());
-  EXPECT_TRUE(runtime::gaitPreset(scenario::Gait::Lmtr, 0.0).planner_params.empty());
+  // The LMTR trot keeps its feet within 0.85 leg lengths of the hips (the v2 model's far-forward
+  // hind touchdowns slid and fell without it).
+  const runtime::GaitPreset lmtr = runtime::gaitPreset(scenario::Gait::Lmtr, 0.0);
+  planner::PlannerParams q;
+  for (const auto& [name, value] : lmtr.planner_params) planner::setParam(q, name, value);
+  EXPECT_NO_THROW(q.validate());
+  EXPECT_EQ(lmtr.planner_params.size(), 1u);
+  EXPECT_DOUBLE_EQ(q.leg_reach, 0.85);
 }

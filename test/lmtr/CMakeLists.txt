@@ -44,3 +44,6 @@ endif()
 add_test(NAME LmtrTrain.NormalizationFloorsRoundOffEntries
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_train_normalization.py)
 set_tests_properties(LmtrTrain.NormalizationFloorsRoundOffEntries PROPERTIES LABELS unit TIMEOUT 120)
+add_test(NAME LmtrFig7.PoolingCountsNeverAsCapPlusOneAndRefusesMixedBlocks
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_pool_fig7.py)
+set_tests_properties(LmtrFig7.PoolingCountsNeverAsCapPlusOneAndRefusesMixedBlocks PROPERTIES LABELS unit TIMEOUT 120)

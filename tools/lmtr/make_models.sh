@@ -43,6 +43,12 @@ for m in v1 v2; do
     --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
     --hessian-damping 0.01 --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_$m.fig7_tasks480_damped.json"
 done
+# Tasks 720-959 and 960-1199 (session 15), the runtime's v2: with the three blocks above, 3600 cycles.
+for first in 720 960; do
+  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v2.lmtr" --first-task $first --tasks 240 --cycles 3 \
+    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
+    --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_v2.fig7_tasks$first.json"
+done
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 240 --cycles 3 --max-iter 60 \
   --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
   --out-json "$root/models/lmtr_flat_v1.fig7.json" --png "$root/models/lmtr_flat_v1.fig7.png"

@@ -304,8 +304,10 @@ TEST(SolveApi, ForceVariableScalingSolvesTheSameProblemInOurUnits) {
   expectThrowsWith([&] { solve(p, guess, capped); }, "force_variable_scale");
 }
 
-// hessian_damping adds rho * I to the Lagrangian's Hessian: the same KKT points (the converged
-// cost and violation match the undamped solve), other iterates, and shorter steps when rho is large.
+// hessian_damping adds rho * I to the Lagrangian's Hessian: the solve still converges on the same
+// problem (violation <= 1e-4, cost within 10 %: the problem is nonconvex and the other path may end
+// in another local optimum, 0.1227 instead of 0.1157 here), other iterates, and shorter steps when rho
+// is large.
 TEST(SolveApi, HessianDampingSolvesTheSameProblemWithShorterSteps) {
   const auto tf = test::loadCase("trot_1.2s_flat");
   TrajectoryProblem p(test::robotModel(), PlannerParams{}, tf.task);

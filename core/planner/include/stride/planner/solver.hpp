@@ -82,7 +82,8 @@ struct SolverOptions {
   // With exact_hessian: leave the constraints' curvature out (cost Hessian only).
   bool objective_only_hessian = false;
   // With exact_hessian: > 0 adds this times the identity to the Lagrangian's Hessian (a
-  // Levenberg-Marquardt damping: the same KKT points, shorter tangential steps).
+  // Levenberg-Marquardt damping: a fixed point of the iteration is still a KKT point; the
+  // tangential steps are shorter).
   double hessian_damping = 0.0;
   // > 0: Ipopt sees each force variable multiplied by this (user scaling; rows and objective
   // scaled as Ipopt's gradient-based method would, in those units). 0: Ipopt's gradient-based

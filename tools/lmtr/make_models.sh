@@ -14,7 +14,7 @@ $train --dataset "$work/flat_s3" --out "$root/models/lmtr_flat_v1.lmtr" \
   --epochs 300 --hidden 256,256 --batch 64 --lr 1e-3 --beta 0.2 --eval-every 50 --threads 2 --quiet --std-floor 0
 
 # v2 (session 14): the same expert settings, 8x the tasks (two seeds), the default --std-floor;
-# about 10 min of generation and 28 min of training on 2 cores. Measured in Fig. 7; the runtime keeps v1.
+# about 10 min of generation and 28 min of training on 2 cores. The runtime's flat model since session 15.
 "$gen" --kind flat --out "$work/flat_s5_big" --tasks 1600 --of 16 --jobs 2 --seed 5
 "$gen" --kind flat --out "$work/flat_s7_big" --tasks 1600 --of 16 --jobs 2 --seed 7
 $train --dataset "$work/flat_s5_big" "$work/flat_s7_big" --out "$root/models/lmtr_flat_v2.lmtr" \

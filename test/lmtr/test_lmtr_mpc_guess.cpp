@@ -135,7 +135,7 @@ TEST(LmtrMpcGuess, GaitRepairRemovesAFlightPhase) {
 }
 
 // The runtime's MPC loop (the gait lmtr preset: 2.5 Hz, 1.2 s horizon, 30 iterations, duty 0.75
-// over 0.8 s cycles) with the shipped flat model, the plan tracked exactly (the paper's numerical
+// over 0.8 s cycles) with the runtime's flat model (v2), the plan tracked exactly (the paper's numerical
 // trials): every cycle hands over a plan, the robot covers 3.5 m in 8 s and the plans reach
 // 0.7 m/s. (Before the receding-horizon guess: 2 of 9 cycles accepted, then no plan.)
 TEST(LmtrMpcGuess, NominalMpcLoopWalksFourMetresAtSpeed) {
@@ -153,7 +153,7 @@ TEST(LmtrMpcGuess, NominalMpcLoopWalksFourMetresAtSpeed) {
   mpc::MpcController controller(
       robot, pm, params, cfg,
       std::make_unique<lmtr::LmtrCycleInitializer>(lmtr::LmtrInitializer::fromFile(
-          std::string(STRIDE_SOURCE_DIR) + "/models/lmtr_flat_v1.lmtr", lmtr::TaskKind::kFlat)));
+          std::string(STRIDE_SOURCE_DIR) + "/models/lmtr_flat_v2.lmtr", lmtr::TaskKind::kFlat)));
   auto terrain = std::make_shared<terrain::FlatTerrain>(0.0);
   const planner::Task stand = planner::standingTask(pm, terrain, 0.0, 0.0, 0.0);
   mpc::Measurement now = mpc::measurementAtTaskStart(stand);

@@ -46,7 +46,7 @@ void checkShipped(const std::string& file, lmtr::TaskKind kind) {
 }  // namespace
 
 TEST(LmtrShippedModels, FlatModelLoadsAndDecodes) { checkShipped("lmtr_flat_v1.lmtr", lmtr::TaskKind::kFlat); }
-// v2: the pipeline on 16x the data (11520 expert pairs, models/README.md session 14); the runtime keeps v1.
+// v2: the pipeline on 16x the data (11520 expert pairs, models/README.md session 14); the runtime's flat model since session 15.
 TEST(LmtrShippedModels, FlatV2ModelLoadsAndDecodes) { checkShipped("lmtr_flat_v2.lmtr", lmtr::TaskKind::kFlat); }
 TEST(LmtrShippedModels, TerrainModelLoadsAndDecodes) { checkShipped("lmtr_terrain_v1.lmtr", lmtr::TaskKind::kTerrain); }
 TEST(LmtrShippedModels, AFlatModelIsRefusedForTerrainTasks) {

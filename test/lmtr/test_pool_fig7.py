@@ -45,6 +45,15 @@ else:
         failures.append(f"pooled counts {pooled}")
     if abs(out["blocks"][0]["lmtr_censored_mean"] - 70 / 4) > 1e-12 or out["blocks"][1]["first_task"] != 2:
         failures.append(f"block summaries {out['blocks']}")
+    b = out["blocks"][1]
+    if (b["lmtr_never"], b["heuristic_never"]) != (0, 0):
+        failures.append(f"block B has no censored run, got never counts {b['lmtr_never']} / {b['heuristic_never']}")
+    # Reached by iteration k: LMTR 1, 1, 2, 3, 4, 61 -> by 0: 0, by 2: 3/6, by 4: 5/6, by 60: 5/6.
+    by = pooled["lmtr_reached_by_iteration"]
+    if len(by) != 61 or (by[0], by[2], by[4], by[60]) != (0.0, 3 / 6, 5 / 6, 5 / 6):
+        failures.append(f"LMTR reached-by fractions {by[:6]} ... {by[-1]} (length {len(by)})")
+    if pooled["heuristic_reached_by_iteration"][12] != 1.0:
+        failures.append(f"heuristic reached by 12: {pooled['heuristic_reached_by_iteration'][12]}, expected 1")
     lo, hi = pooled["ratio_interval_95"]
     if not (lo <= want <= hi):
         failures.append(f"interval {lo}-{hi} leaves out the ratio {want}")

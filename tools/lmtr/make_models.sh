@@ -63,3 +63,7 @@ done
 #     --replan-period 0.2 --speed-min 0.25 --speed-max 0.85 --lateral-max 0.15 --yaw-max-deg 15
 #   /usr/bin/python3 "$root/tools/lmtr/lmtr_dataset.py" "$work/flat_v3_sub" --subset-of "$work/flat_v3"
 # (a model on it plus flat_s3 did not beat lmtr_flat_v1 in Fig. 7; see models/README.md)
+# The five v2 blocks pooled (session 16): JSON, and a PNG of the runs at the threshold by each iteration.
+/usr/bin/python3 "$root/tools/lmtr/pool_fig7.py" "$root"/models/lmtr_flat_v2.fig7.json \
+  "$root"/models/lmtr_flat_v2.fig7_tasks{240,480,720,960}.json --png "$root/models/lmtr_flat_v2.fig7_pooled.png" \
+  > "$root/models/lmtr_flat_v2.fig7_pooled.json"

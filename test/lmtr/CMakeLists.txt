@@ -47,3 +47,8 @@ set_tests_properties(LmtrTrain.NormalizationFloorsRoundOffEntries PROPERTIES LAB
 add_test(NAME LmtrFig7.PoolingCountsNeverAsCapPlusOneAndRefusesMixedBlocks
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_pool_fig7.py)
 set_tests_properties(LmtrFig7.PoolingCountsNeverAsCapPlusOneAndRefusesMixedBlocks PROPERTIES LABELS unit TIMEOUT 120)
+if(TARGET stride_lmtr_replay)
+  add_test(NAME LmtrReplay.DefaultsToTheRuntimeModelAndAppliesPlannerOverrides
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_lmtr_replay.py $<TARGET_FILE:stride_lmtr_replay>)
+  set_tests_properties(LmtrReplay.DefaultsToTheRuntimeModelAndAppliesPlannerOverrides PROPERTIES LABELS unit TIMEOUT 300)
+endif()

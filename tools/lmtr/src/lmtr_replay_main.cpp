@@ -9,6 +9,9 @@
 // usage: stride_lmtr_replay [--model FILE] [--init lmtr|heuristic] [--rate HZ] [--max-iter N]
 //                           [--cycles N] [--goal X] [--speed V] [--gamma D] [--quiet]
 //                           [--no-keep] [--no-reuse] [--c2] [--no-force-fit]   (LmtrCycleOptions)
+//                           [--param NAME=VALUE]...   (PlannerParams, e.g. leg_reach=0.85 as the
+//                                                     runtime's lmtr preset)
+// The default model is the runtime's flat one, models/lmtr_flat_v2.lmtr.
 
 #include <stride/lmtr/mpc_adapter.hpp>
 #include <stride/mpc/mpc_controller.hpp>
@@ -87,7 +90,8 @@ class Recording final : public mpc::CycleInitializer {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string model_path = std::string(STRIDE_MODELS_DIR) + "/lmtr_flat_v1.lmtr", init = "lmtr";
+  std::string model_path = std::string(STRIDE_MODELS_DIR) + "/lmtr_flat_v2.lmtr", init = "lmtr";
+  std::vector<std::pair<std::string, double>> planner_params;
   double rate = 5.0, goal_x = 4.0, speed = 0.7;
   int max_iter = 10, cycles = 20;
   bool quiet = false;
@@ -120,6 +124,14 @@ int main(int argc, char** argv) {
     else if (a == "--duty") duty = std::stod(v);
     else if (a == "--speed-step") lo.speed_step = std::stod(v);
     else if (a == "--cycle-factor") cycle_factor = std::stod(v);
+    else if (a == "--param") {
+      const auto eq = v.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        std::fprintf(stderr, "stride_lmtr_replay: --param wants NAME=VALUE, got '%s'\n", v.c_str());
+        return 2;
+      }
+      planner_params.emplace_back(v.substr(0, eq), std::stod(v.substr(eq + 1)));
+    }
     else {
       std::fprintf(stderr, "stride_lmtr_replay: unknown option '%s'\n", a.c_str());
       return 2;
@@ -131,6 +143,7 @@ int main(int argc, char** argv) {
     planner::PlannerParams params;
     params.w_base_height = 10.0;  // as the walking stack
     params.w_base_attitude = 10.0;
+    for (const auto& [name, value] : planner_params) planner::setParam(params, name, value);
     mpc::MpcConfig cfg;
     cfg.gait.horizon = 1.2;
     cfg.gait.timing.duty_factor = duty;
@@ -197,7 +210,10 @@ int main(int argc, char** argv) {
         }
       }
     }
-    nlohmann::json out{{"init", init}, {"rate_hz", rate}, {"max_iter", max_iter}, {"accepted", accepted},
+    nlohmann::json overrides = nlohmann::json::object();
+    for (const auto& [name, value] : planner_params) overrides[name] = value;
+    nlohmann::json out{{"init", init}, {"model", init == "lmtr" ? model_path : ""}, {"planner_params", overrides},
+                       {"rate_hz", rate}, {"max_iter", max_iter}, {"accepted", accepted},
                        {"rejected", rejected}, {"max_planned_vx", max_vx},
                        {"x_end", plan ? plan->sample(plan->t0 + period).base_position.x() : 0.0}, {"cycles", rows}};
     std::cout << out.dump() << "\n";

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -53,8 +54,14 @@ TEST(LmtrBench, Fig7JsonDescribesOneHeldOutCycleOfBothGuesses) {
   {
     std::ifstream in(kModel, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_GT(bytes.size(), 4u);
+    // The checksum the file stores in its last four bytes (little-endian), which differs between files.
+    std::uint32_t stored = 0;
+    for (int b = 3; b >= 0; --b) stored = (stored << 8) | static_cast<unsigned char>(bytes[bytes.size() - 4 + b]);
     char crc[9];
-    std::snprintf(crc, sizeof crc, "%08x", static_cast<unsigned>(stride::lmtr::crc32(bytes.data(), bytes.size())));
+    std::snprintf(crc, sizeof crc, "%08x", static_cast<unsigned>(stored));
+    EXPECT_NE(std::string(crc), "2144df1c") << "CRC-32's residue, the same for every valid file";
+    EXPECT_EQ(stride::lmtr::crc32(bytes.data(), bytes.size() - 4), stored);
     for (const nlohmann::json* bench_case : {&fig7, &all["cases"][0]}) {
       EXPECT_EQ((*bench_case)["model"]["file"], kModel);
       EXPECT_EQ((*bench_case)["model"]["bytes"], bytes.size());

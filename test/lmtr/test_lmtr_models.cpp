@@ -48,6 +48,8 @@ void checkShipped(const std::string& file, lmtr::TaskKind kind) {
 TEST(LmtrShippedModels, FlatModelLoadsAndDecodes) { checkShipped("lmtr_flat_v1.lmtr", lmtr::TaskKind::kFlat); }
 // v2: the pipeline on 16x the data (11520 expert pairs, models/README.md session 14); the runtime's flat model since session 15.
 TEST(LmtrShippedModels, FlatV2ModelLoadsAndDecodes) { checkShipped("lmtr_flat_v2.lmtr", lmtr::TaskKind::kFlat); }
+// v3: experts solved with the exact Hessian (5386 pairs, models/README.md session 16): the Fig. 7 model.
+TEST(LmtrShippedModels, FlatV3ModelLoadsAndDecodes) { checkShipped("lmtr_flat_v3.lmtr", lmtr::TaskKind::kFlat); }
 TEST(LmtrShippedModels, TerrainModelLoadsAndDecodes) { checkShipped("lmtr_terrain_v1.lmtr", lmtr::TaskKind::kTerrain); }
 TEST(LmtrShippedModels, AFlatModelIsRefusedForTerrainTasks) {
   EXPECT_THROW(lmtr::LmtrInitializer::fromFile(std::string(STRIDE_SOURCE_DIR) + "/models/lmtr_flat_v1.lmtr",

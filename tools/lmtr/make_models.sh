@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# How models/lmtr_flat_v1.lmtr, lmtr_flat_v2.lmtr and lmtr_terrain_v1.lmtr were made (and the Fig. 7 figures
+# How models/lmtr_flat_v1.lmtr, lmtr_flat_v2.lmtr, lmtr_flat_v3.lmtr and lmtr_terrain_v1.lmtr were made (and the Fig. 7 figures
 # in models/README.md). About two hours on 2 busy cores; set WORK to keep the data elsewhere.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -63,7 +63,26 @@ done
 #     --replan-period 0.2 --speed-min 0.25 --speed-max 0.85 --lateral-max 0.15 --yaw-max-deg 15
 #   /usr/bin/python3 "$root/tools/lmtr/lmtr_dataset.py" "$work/flat_v3_sub" --subset-of "$work/flat_v3"
 # (a model on it plus flat_s3 did not beat lmtr_flat_v1 in Fig. 7; see models/README.md)
-# The five v2 blocks pooled (session 16): JSON, and a PNG of the runs at the threshold by each iteration.
+# v3 (session 16): v2's seed-5 tasks with the experts solved by the exact Hessian, as the Fig. 7
+# refinement is; 18 min of generation (1569 of 1600 tasks kept), 13 min of training on 2 threads.
+"$gen" --kind flat --out "$work/flat_s5_exact" --tasks 1600 --of 16 --jobs 2 --seed 5 --hessian exact
+$train --dataset "$work/flat_s5_exact" --out "$root/models/lmtr_flat_v3.lmtr" \
+  --epochs 300 --hidden 256,256 --batch 64 --lr 1e-3 --beta 0.2 --eval-every 50 --threads 2 --quiet --max-pairs 12000
+# Held-out blocks (session 16): v3 on tasks 0-479 and 1200-1679, v2 on 1200-1679 (7-8 min each, two at a time).
+for first in 0 240 1200 1440; do
+  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v3.lmtr" --first-task $first --tasks 240 --cycles 3 \
+    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
+    --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_v3.fig7_tasks$first.json"
+done
+for first in 1200 1440; do
+  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v2.lmtr" --first-task $first --tasks 240 --cycles 3 \
+    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
+    --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_v2.fig7_tasks$first.json"
+done
+/usr/bin/python3 "$root/tools/lmtr/plot_fig7.py" "$root/models/lmtr_flat_v3.fig7_tasks0.json" "$root/models/lmtr_flat_v3.fig7.png"
+# The blocks pooled: JSON, and a PNG of the runs at the threshold by each iteration and the blocks' ratios.
 /usr/bin/python3 "$root/tools/lmtr/pool_fig7.py" "$root"/models/lmtr_flat_v2.fig7.json \
-  "$root"/models/lmtr_flat_v2.fig7_tasks{240,480,720,960}.json --png "$root/models/lmtr_flat_v2.fig7_pooled.png" \
+  "$root"/models/lmtr_flat_v2.fig7_tasks{240,480,720,960,1200,1440}.json --png "$root/models/lmtr_flat_v2.fig7_pooled.png" \
   > "$root/models/lmtr_flat_v2.fig7_pooled.json"
+/usr/bin/python3 "$root/tools/lmtr/pool_fig7.py" "$root"/models/lmtr_flat_v3.fig7_tasks{0,240,1200,1440}.json \
+  --png "$root/models/lmtr_flat_v3.fig7_pooled.png" > "$root/models/lmtr_flat_v3.fig7_pooled.json"

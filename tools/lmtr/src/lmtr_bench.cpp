@@ -447,13 +447,16 @@ int runLmtrBench(const std::vector<std::string>& args) {
                                       " is a seed of the model's training data: the tasks would not be held out");
     }
 
-    // Which file was measured: its path as given, size and CRC-32 (the one of zlib.crc32).
+    // Which file was measured: its path as given, size and the CRC-32 (zlib.crc32) of its content
+    // before the trailing checksum, i.e. the checksum the file stores. (The CRC of the whole file,
+    // checksum included, is CRC-32's residue 2144df1c for every valid model: it named none.)
     json model_file;
     {
       std::ifstream in(o.model, std::ios::binary);
       const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
       char crc[9];
-      std::snprintf(crc, sizeof crc, "%08x", static_cast<unsigned>(lmtr::crc32(bytes.data(), bytes.size())));
+      std::snprintf(crc, sizeof crc, "%08x",
+                    static_cast<unsigned>(lmtr::crc32(bytes.data(), bytes.size() >= 4 ? bytes.size() - 4 : 0)));
       model_file = {{"file", o.model}, {"bytes", bytes.size()}, {"crc32", crc}};
     }
 

@@ -21,7 +21,8 @@ else:
         failures.append(f"{len(out['cycles'])} cycles, {out['accepted']} accepted; expected 3 cycles, >= 2 accepted")
     if not out["x_end"] > 0.0:
         failures.append(f"the replayed plan did not move forward: x_end {out['x_end']}")
-for args, needle in [(["--param", "leg_reach"], "NAME=VALUE"), (["--param", "bogus=1"], "bogus")]:
+for args, needle in [(["--param", "leg_reach"], "NAME=VALUE"), (["--param", "bogus=1"], "bogus"),
+                     (["--param", "leg_reach=0.8x"], "not a number"), (["--param", "leg_reach=nan"], "leg_reach")]:
     r = subprocess.run([replay, "--cycles", "1", "--quiet", *args], capture_output=True, text=True, timeout=300)
     if r.returncode == 0 or needle not in r.stderr:
         failures.append(f"{args}: expected a failure naming {needle!r}, got rc {r.returncode}, {r.stderr[-300:]!r}")

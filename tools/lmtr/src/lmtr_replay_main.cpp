@@ -24,6 +24,8 @@
 #include <cstdlib>
 #include <iostream>
 #include <string>
+#include <utility>
+#include <vector>
 
 using namespace stride;
 
@@ -130,7 +132,19 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "stride_lmtr_replay: --param wants NAME=VALUE, got '%s'\n", v.c_str());
         return 2;
       }
-      planner_params.emplace_back(v.substr(0, eq), std::stod(v.substr(eq + 1)));
+      const std::string value = v.substr(eq + 1);
+      std::size_t used = 0;
+      double number = 0.0;
+      try {
+        number = std::stod(value, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != value.size()) {
+        std::fprintf(stderr, "stride_lmtr_replay: --param %s: '%s' is not a number\n", v.substr(0, eq).c_str(), value.c_str());
+        return 2;
+      }
+      planner_params.emplace_back(v.substr(0, eq), number);
     }
     else {
       std::fprintf(stderr, "stride_lmtr_replay: unknown option '%s'\n", a.c_str());

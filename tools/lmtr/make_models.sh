@@ -8,6 +8,14 @@ work="${WORK:-$root/build/lmtr_work}"
 mkdir -p "$work"
 gen="$build/bin/stride_lmtr_gen"
 train="/usr/bin/python3 $root/tools/lmtr/train_cvae.py"
+# One Fig. 7 block of held-out tasks: fig7_block MODEL FIRST_TASK OUT_JSON [more bench options].
+fig7_block() {
+  local model="$1" first="$2" out="$3"
+  shift 3
+  "$build/bin/stride_lmtr_bench" --model "$model" --first-task "$first" --tasks 240 --cycles 3 --max-iter 60 \
+    --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
+    --decoder-runs 10 --json "$@" --out-json "$out"
+}
 
 "$gen" --kind flat --out "$work/flat_s3" --tasks 200 --of 8 --jobs 2 --seed 3
 $train --dataset "$work/flat_s3" --out "$root/models/lmtr_flat_v1.lmtr" \
@@ -30,24 +38,16 @@ $train --dataset "$work/terrain_s1" --out "$root/models/lmtr_terrain_v1.lmtr" \
   --out-json "$root/models/lmtr_flat_v2.fig7.json" --png "$root/models/lmtr_flat_v2.fig7.png"
 # The next 240 held-out tasks (session 14's check), both models.
 for m in v1 v2; do
-  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_$m.lmtr" --first-task 240 --tasks 240 --cycles 3 \
-    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
-    --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_$m.fig7_tasks240.json"
+  fig7_block "$root/models/lmtr_flat_$m.lmtr" 240 "$root/models/lmtr_flat_$m.fig7_tasks240.json"
 done
 # Tasks 480-719 (session 15), both models, also with the exact Hessian damped by 0.01 I.
 for m in v1 v2; do
-  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_$m.lmtr" --first-task 480 --tasks 240 --cycles 3 \
-    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
-    --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_$m.fig7_tasks480.json"
-  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_$m.lmtr" --first-task 480 --tasks 240 --cycles 3 \
-    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
-    --hessian-damping 0.01 --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_$m.fig7_tasks480_damped.json"
+  fig7_block "$root/models/lmtr_flat_$m.lmtr" 480 "$root/models/lmtr_flat_$m.fig7_tasks480.json"
+  fig7_block "$root/models/lmtr_flat_$m.lmtr" 480 "$root/models/lmtr_flat_$m.fig7_tasks480_damped.json" --hessian-damping 0.01
 done
 # Tasks 720-959 and 960-1199 (session 15), the runtime's v2: with the three blocks above, 3600 cycles.
 for first in 720 960; do
-  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v2.lmtr" --first-task $first --tasks 240 --cycles 3 \
-    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
-    --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_v2.fig7_tasks$first.json"
+  fig7_block "$root/models/lmtr_flat_v2.lmtr" $first "$root/models/lmtr_flat_v2.fig7_tasks$first.json"
 done
 "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v1.lmtr" --tasks 240 --cycles 3 --max-iter 60 \
   --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
@@ -68,16 +68,12 @@ done
 "$gen" --kind flat --out "$work/flat_s5_exact" --tasks 1600 --of 16 --jobs 2 --seed 5 --hessian exact
 $train --dataset "$work/flat_s5_exact" --out "$root/models/lmtr_flat_v3.lmtr" \
   --epochs 300 --hidden 256,256 --batch 64 --lr 1e-3 --beta 0.2 --eval-every 50 --threads 2 --quiet --max-pairs 12000
-# Held-out blocks (session 16): v3 on tasks 0-479 and 1200-1679, v2 on 1200-1679 (7-8 min each, two at a time).
+# Held-out blocks (session 16): v3 on tasks 0-479 and 1200-1679, v2 on 1200-1679 (7-9 min each, two at a time).
 for first in 0 240 1200 1440; do
-  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v3.lmtr" --first-task $first --tasks 240 --cycles 3 \
-    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
-    --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_v3.fig7_tasks$first.json"
+  fig7_block "$root/models/lmtr_flat_v3.lmtr" $first "$root/models/lmtr_flat_v3.fig7_tasks$first.json"
 done
 for first in 1200 1440; do
-  "$build/bin/stride_lmtr_bench" --model "$root/models/lmtr_flat_v2.lmtr" --first-task $first --tasks 240 --cycles 3 \
-    --max-iter 60 --exact-hessian --warm-start-mu 1e-4 --c2 --force-fit --force-ridge 1 --fresh-kkt-analysis \
-    --decoder-runs 10 --json --out-json "$root/models/lmtr_flat_v2.fig7_tasks$first.json"
+  fig7_block "$root/models/lmtr_flat_v2.lmtr" $first "$root/models/lmtr_flat_v2.fig7_tasks$first.json"
 done
 /usr/bin/python3 "$root/tools/lmtr/plot_fig7.py" "$root/models/lmtr_flat_v3.fig7_tasks0.json" "$root/models/lmtr_flat_v3.fig7.png"
 # The blocks pooled: JSON, and a PNG of the runs at the threshold by each iteration and the blocks' ratios.
